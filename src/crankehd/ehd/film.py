@@ -126,10 +126,13 @@ def avg_gap(h, sigma):
 
 
 @njit(cache=True)
-def node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_star, lub, F, sfw=0.0):
+def node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_star, lub, F, sfw=0.0,
+                derivs=True):
     """Fill the node fields F (N_FIELDS, n) at pressures p for the rigid gap hr and its rate hr_dot.
 
     ``sfw`` = Vr_journal - Vr_shell weights the shear flow factor (row F_SF = sigma sfw phi_s(h/sigma), m).
+    ``derivs`` False fills only what :func:`residual` and :func:`post_process` read (F_H, F_HT, F_G, F_RHO, F_HD,
+    F_PB, F_ETA, F_SF), for chord iterations: the derivative rows keep their old values.
 
     The lining (Winkler compliance ``winkler`` m/Pa) deforms under fluid plus asperity pressure:
     ``h = hr + winkler (p + p_b(h))`` solved per cell by Newton (monotone in h since dp_b/dh <= 0).
@@ -186,6 +189,11 @@ def node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_sta
         F[F_RHO, k] = rho
         F[F_HD, k] = hd
         F[F_PB, k] = pb
+        F[F_ETA, k] = eta
+        if not derivs:
+            if sfw != 0.0 and sigma > 0.0:
+                F[F_SF, k] = sigma * sfw * shear_flow_factor(h / sigma, gamma)[0]
+            continue
         # totals wrt p
         F[D_P + 0, k] = dhT * dh_dp
         F[D_P + 1, k] = dg_dp_direct + dg_dh * dh_dp
@@ -199,7 +207,6 @@ def node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_sta
         F[D_HR + 3, k] = dhd_dh * dh_dhr + dhT * (dh_dhr - 1.0) * inv_dt
         F[D_HR + 4, k] = dpb * dh_dhr
         F[F_PHI, k] = dhT
-        F[F_ETA, k] = eta
         F[F_DHDP, k] = dh_dp
         F[F_DHDHR, k] = dh_dhr
         if sfw != 0.0 and sigma > 0.0:
@@ -654,7 +661,7 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
                      hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_star, lub, F,
                      nb, pos, nz, ds, dz, um, rt_old, p_amb, sealed, R, J, Jt,
                      indptr, indices, fixed, p_fix, p_cav, p0, r0, cavitation, A, rhs, prim, phi, phia, phib,
-                     use_min, E, dp, dth, info, need_jac, sfw=0.0, ud=0.0):
+                     use_min, E, dp, dth, info, need_jac, sfw=0.0, ud=0.0, err_tol=0.0):
     """The film solver's Newton-FBNS loop in its full-step phase, in one compiled call (see solver._Film.solve).
 
     Iterates from iteration ``it`` with the fixed-pattern LU (Fp, Fi, Fd, Fv, perm) of a reduced matrix and the
@@ -675,9 +682,11 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
     n = p.shape[0]
     work = np.empty(n)
     have_lu = Fv.shape[0] > 0
+    stepped = False     # a step of this call precedes: ``last`` is then a real step size for the contraction
     if not linearised:
         if reuse and have_lu:       # the chord rhs of the previous factorisation
-            if not node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_star, lub, F, sfw):
+            if not node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_star, lub, F, sfw,
+                               False):
                 return 4
             info[2] = residual(p, th, F, nb, nz, ds, dz, um, inv_dt, rt_old, p_amb, sealed, R, ud)
             info[3] = fb_residual(p, th, R, J0, Jt0, indptr, indices, fixed, p_fix, p_cav, p0, r0, cavitation,
@@ -724,13 +733,17 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
         if not np.isfinite(size):
             status = 2
             break
-        if size <= tol:
+        # converged: the step is below ``tol``, or (a chord step after another step of the same factorisation)
+        # the error left after applying it, predicted from the observed contraction rho = size / last as
+        # size rho / (1 - rho) (a contraction at least this fast continues), is below ``err_tol``
+        if size <= tol or (reuse and stepped and size <= 0.5 * last and size * size <= err_tol * (last - size)):
             info[5] = size / last if reuse else 0.0
             for k in range(n):
                 p[k] += dp[k]
                 th[k] += dth[k]
             if not need_jac:      # the outputs need only the fields and the residual at the solution
-                if not node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_star, lub, F, sfw):
+                if not node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_star, lub, F, sfw,
+                               False):
                     return 4
                 info[2] = residual(p, th, F, nb, nz, ds, dz, um, inv_dt, rt_old, p_amb, sealed, R, ud)
                 return 0
@@ -743,6 +756,7 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
         chord_ok = size <= chord_start
         last = size
         info[1] = last
+        stepped = True
         lam = 1.0
         step_limit = max(step_growth * pscale, step_floor)
         if ldp > step_limit:
@@ -761,7 +775,8 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
         if not chord_ok:
             status = 1
             break
-        if not node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_star, lub, F, sfw):
+        if not node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_star, lub, F, sfw,
+                           False):
             return 4
         info[2] = residual(p, th, F, nb, nz, ds, dz, um, inv_dt, rt_old, p_amb, sealed, R, ud)
         info[3] = fb_residual(p, th, R, J0, Jt0, indptr, indices, fixed, p_fix, p_cav, p0, r0, cavitation, rhs, prim,

@@ -10,9 +10,10 @@ converge in 10-20 iterations from a cold start on grids 90x12 to 360x48); later 
 only factorises). Warm-started solves start as chord iterations on the previous factorisation: a chord iteration
 keeps the mass-balance Jacobians of the factorisation and evaluates only the residuals and the FB linearisation
 of the new state; it refactorises when the step does not shrink by CHORD_RATE. A solve stops when the Newton step
-is below 1e-10 (relative to the peak pressure, and in fill fraction) after applying that last step, so the film is
-converged to round-off and the force is smooth under 1e-9 m perturbations. The first trial after a commit may
-start from the committed films extrapolated in time; a trial state equal to the last one is answered from it.
+is below STEP_TOL = 1e-10 (relative to the peak pressure, and in fill fraction) after applying that last step, or
+when the error left after a chord step, predicted from the observed contraction, is below ERROR_TOL = 1e-11, so the
+film is converged to round-off and the force is smooth under 1e-9 m perturbations. The first trial after a commit
+may start from the committed films extrapolated in time; a trial state equal to the last one is answered from it.
 The tangent is the adjoint of the converged linearisation (4 transposed solves, not 8 direct ones); on a chord
 factorisation it is refined against the exact reduced matrix (or the matrix is refactorised when that would take
 long, which also freshens the factorisation for the next evaluations). Fallbacks: cold restart, then continuation
@@ -42,6 +43,12 @@ from .linalg import FixedPatternLU, FixedPatternSolver
 from .linalg import transposed_residual as K_transposed_residual
 
 STEP_TOL = 1e-10
+#: ... or a chord step stops the solve when the error left after it, predicted from the observed contraction rho
+#: of the chord steps as ``step rho / (1 - rho)``, is below ERROR_TOL (relative to the peak pressure, and in
+#: fill fraction): 1e-11 is below the CHORD_RATE * STEP_TOL = 3e-11 that the step rule alone may leave, so the film
+#: is converged as tightly as before, but the fast-contracting chord (rho ~ 1e-2 on the benchmark orbit) saves
+#: the iteration that only shrinks an already negligible step below STEP_TOL
+ERROR_TOL = 1e-11
 MAX_NEWTON = 80
 #: Newton iterations taken as full projected steps (an active-set-like update of the cavitated zone, measured to
 #: converge in 10-20 iterations on grids 90x12 to 360x48) before the backtracking line search takes over.
@@ -55,8 +62,9 @@ CHORD_RATE = 0.3
 SCALE_KEEP = 2.0
 #: the tangent's adjoint solve on a chord factorisation is refined to REFINE_TOL (residual relative to the
 #: right-hand side, per column) in at most REFINE_SWEEPS sweeps, each shrinking it by REFINE_RATE, else the
-#: converged matrix is factorised
-REFINE_TOL = 1e-9
+#: converged matrix is factorised. 1e-7 (was 1e-9): measured on the benchmark orbit, the tangent's 2x2 blocks
+#: stay within 1.7e-8 of a 1e-13 refinement (issue 3 asks for 1e-6; tests/test_ehd_speedpath.py asserts 1e-7)
+REFINE_TOL = 1e-7
 REFINE_SWEEPS = 8
 REFINE_RATE = 0.3
 #: ... and it refactorises at once when more than REFINE_PREDICTED further sweeps are predicted (one
@@ -162,7 +170,6 @@ class _Film:
         # generalised force directions: d(Fx, Fy, Mx, My) / d(p + p_b)_k (N per Pa)
         self.nvec = np.ascontiguousarray(np.column_stack([self.sa, -self.ca, z * self.ca, z * self.sa])
                                          * (self.ds * self.dz))
-        self._adjoint_prev = None
         self.indptr, self.indices, self.nb, self.pos = K.build_pattern(nt, nz, self.sealed)
         nnz = self.indices.shape[0]
         self.F = np.zeros((K.N_FIELDS, n))
@@ -250,7 +257,7 @@ class _Film:
         b = self.b
         if not K.node_fields(p, ctx["hr"], ctx["hr_dot"], ctx["u_old"], ctx["inv_dt"], ctx["winkler"],
                              b.roughness, b.roughness_gamma, b.asperity_k, b.composite_modulus, self.lub_params,
-                             self.F, self.sfw):
+                             self.F, self.sfw, False):
             return math.inf
         K.residual(p, th, self.F, self.nb, self.nz, self.ds, self.dz, ctx["um"], ctx["inv_dt"], ctx["rt_old"],
                    b.ambient_pressure, self.sealed, self.R, ctx["ud"])
@@ -340,7 +347,7 @@ class _Film:
                 self.sealed, self.R, self.J, self.Jt, self.indptr, self.indices, ctx["fixed"], ctx["p_fix"],
                 b.cavitation_pressure, ctx["p0"], ctx["r0"], ctx["cavitation"], self.A, self.rhs, self.prim,
                 self.phi, self.phia, self.phib, ctx.get("use_min", False), self.E, self.dp, self.dth, info,
-                ctx.get("need_jac", True) or self.Cd is not None, self.sfw, ctx["ud"])
+                ctx.get("need_jac", True) or self.Cd is not None, self.sfw, ctx["ud"], ERROR_TOL)
             linearised = True
             it = int(info[0])
             if status == 0:
@@ -387,7 +394,8 @@ class _Film:
                 break
             if not math.isfinite(size):
                 break
-            if size <= STEP_TOL:
+            if size <= STEP_TOL or (reuse and it > it0 and size <= 0.5 * last
+                                    and size * size <= ERROR_TOL * (last - size)):
                 self.chord_contraction = size / last if reuse else 0.0
                 p += self.dp
                 th += self.dth
@@ -565,15 +573,17 @@ class _Film:
         """W with A^T W = G for the exact reduced matrix A of the converged state (self.A).
 
         With a chord (stale) factorisation the solve is refined against A -- W = W + LU^-T (G - A^T W), starting
-        from the previous evaluation's W (the film moved little) -- until the residual is below REFINE_TOL of each
-        column's G; a refinement that does not contract falls back to factorising A."""
+        from the chord factorisation's own solve LU^-T G -- until the residual is below REFINE_TOL of each column's
+        G; a refinement that does not contract falls back to factorising A. (That start leaves a residual of about
+        the chord contraction, the same operator's; measured on the benchmark orbit it was 1e-2 or, after a nearly
+        exact factorisation, 1e-14, where the previous evaluation's W, the earlier start, left 3e-2 to 4e1: the
+        cavitation boundary and the reduced unknowns move between evaluations.)"""
         W = None
-        prev = self._adjoint_prev
         # a chord factorisation that contracted the Newton steps poorly is refreshed at the converged state: the
         # refinement would need many sweeps, and the next evaluations (nearby states) start from a good one
         if not self.lu_exact:
             if self.chord_contraction <= REFRESH_CONTRACTION:
-                W = prev.copy() if prev is not None and prev.shape == G.shape else _lu_solve_transposed(lu, G)
+                W = _lu_solve_transposed(lu, G)
                 res = np.empty_like(G)
                 last = np.inf
                 for sweep in range(REFINE_SWEEPS):
@@ -598,7 +608,6 @@ class _Film:
                 lu = self._exact_factor()
         if W is None:
             W = _lu_solve_transposed(lu, G)
-        self._adjoint_prev = W
         return W
 
     def tangent(self, ctx, p, th, lu):

@@ -1,0 +1,103 @@
+"""The film solver's speed path (issue 3, Speed) keeps its answers: the stopping rules of the Newton loop (step
+below STEP_TOL, or the error predicted from the chord contraction below ERROR_TOL), the tangent's adjoint
+refinement (REFINE_TOL) and the lean node fields of the chord iterations, checked against the same solver run
+with tight tolerances (STEP_TOL 1e-13, no predicted stop, REFINE_TOL 1e-13) on a dynamically loaded orbit of
+the benchmark kind (90x24 grooved bearing, eccentricity 0.3 -> 0.95 -> 0.3, three trial states per step as a
+multibody Newton makes them, then commit).
+
+Reference: the tight solve is the discrete solution to round-off (its Newton steps end at ~1e-13 of the peak
+pressure); the requirements are those of issue 3: forces for a multibody Newton (1e-9 relative is the accuracy
+asked of the speed path) and the tangent to better than 1e-6 relative (asserted here 1e-7, ten times tighter).
+"""
+
+import math
+
+import numpy as np
+
+from crankehd.ehd import Bearing, FilmSolver, Groove, Lubricant
+from crankehd.ehd import solver as S
+
+D, L, C = 0.080, 0.030, 42.5e-6
+OMEGA = 1600 * 2 * math.pi / 60
+STEPS = 24                      # one 4-stroke cycle (75 ms at 1600 rpm) in 24 steps
+
+
+def orbit_state(k, n):
+    """Journal centre, velocity and time step of the prescribed orbit (as benchmarks/ehd_solver.py)."""
+    s = k / n
+    period = 60 / 1600 * 2
+    e = (0.3 + 0.65 * math.sin(math.pi * s) ** 2) * C
+    de = 0.65 * 2 * math.sin(math.pi * s) * math.cos(math.pi * s) * math.pi / period * C
+    ang, da = 2 * math.pi * s, 2 * math.pi / period
+    return (e * math.sin(ang), -e * math.cos(ang), de * math.sin(ang) + e * da * math.cos(ang),
+            -de * math.cos(ang) + e * da * math.sin(ang), period / n)
+
+
+def run_orbit():
+    b = Bearing(diameter=D, width=L, radial_clearance=C, grid=(90, 24), grooves=(Groove(270, 90, 0.004),),
+                supply_pressure=0.5e6)
+    s = FilmSolver(b, Lubricant(viscosity=9.6e-3, density=850.0))
+    x, y, vx, vy, _ = orbit_state(0, STEPS)
+    s.evaluate(x, y, vx, vy, OMEGA)
+    s.commit()
+    rng = np.random.default_rng(3)
+    out = []
+    for k in range(1, STEPS + 1):
+        x, y, vx, vy, dt = orbit_state(k, STEPS)
+        for trial in range(3):
+            d = rng.normal(size=4) * (1e-3 * C if trial < 2 else 0.0)
+            r = s.evaluate(x + d[0], y + d[1], vx + d[2] / dt * 0.01, vy + d[3] / dt * 0.01, OMEGA, dt=dt)
+            out.append(r)
+        s.commit()
+    return out, s._film
+
+
+def test_speed_path_matches_tight_tolerances(monkeypatch):
+    fast, film_fast = run_orbit()
+    monkeypatch.setattr(S, "STEP_TOL", 1e-13)
+    monkeypatch.setattr(S, "ERROR_TOL", 0.0)
+    monkeypatch.setattr(S, "REFINE_TOL", 1e-13)
+    tight, film_tight = run_orbit()
+    force = moment = torque = tangent = 0.0
+    for a, b in zip(fast, tight):
+        scale = np.abs(b.force).max()
+        force = max(force, np.abs(a.force - b.force).max() / scale)
+        moment = max(moment, np.abs(a.moment - b.moment).max() / (scale * L))
+        torque = max(torque, abs(a.friction_torque - b.friction_torque) / abs(b.friction_torque))
+        # the blocks that do not vanish by symmetry: force by position and velocity, moment by tilt and its rate
+        for ta, tb in ((a.stiffness[:2, :2], b.stiffness[:2, :2]), (a.damping[:2, :2], b.damping[:2, :2]),
+                       (a.stiffness[2:, 2:], b.stiffness[2:, 2:]), (a.damping[2:, 2:], b.damping[2:, 2:])):
+            tangent = max(tangent, np.abs(ta - tb).max() / np.abs(tb).max())
+    assert max(r.max_pressure for r in tight) > 5e6     # the orbit reaches the high-eccentricity part
+    assert force <= 1e-9 and torque <= 1e-9 and moment <= 1e-9, (force, torque, moment)
+    assert tangent <= 1e-7, tangent
+    # and the speed path is cheaper: fewer Newton iterations and adjoint refinement sweeps
+    assert sum(r.iterations for r in fast) < sum(r.iterations for r in tight)
+    assert film_fast.n_refine < film_tight.n_refine
+
+
+def test_chord_stop_is_at_most_the_step_rule_error():
+    """ERROR_TOL is below the error the step rule alone may leave (CHORD_RATE * STEP_TOL), so the predicted stop
+    never accepts a worse film than STEP_TOL did."""
+    assert 0.0 < S.ERROR_TOL <= S.CHORD_RATE * S.STEP_TOL
+    assert S.REFINE_TOL <= 1e-7
+
+
+def test_lean_node_fields_fill_what_the_residual_reads():
+    """node_fields(derivs=False) writes the rows residual and post_process read exactly as the full call."""
+    from crankehd.ehd import film as K
+    b = Bearing(diameter=D, width=L, radial_clearance=C, grid=(30, 6), roughness=0.5e-6, asperity_k=1e-3,
+                composite_modulus=1e11, lining_thickness=0.5e-3, lining_modulus=70e9, lining_poisson=0.33)
+    oil = Lubricant(viscosity=9.6e-3, density=850.0, piezoviscous=True, compressible=True)
+    film = S._Film(b, oil)
+    rng = np.random.default_rng(0)
+    n = film.n
+    p = rng.uniform(0.0, 5e7, n)
+    hr = C * (0.2 + rng.uniform(0.0, 1.0, n))
+    args = (p, hr, rng.normal(size=n) * 1e-3, np.zeros(n), 1e4, b.lining_compliance, b.roughness,
+            b.roughness_gamma, b.asperity_k, b.composite_modulus, film.lub_params)
+    full = np.zeros((K.N_FIELDS, n))
+    lean = np.full((K.N_FIELDS, n), np.nan)
+    assert K.node_fields(*args, full, 0.3, True) and K.node_fields(*args, lean, 0.3, False)
+    for row in (K.F_H, K.F_HT, K.F_G, K.F_RHO, K.F_HD, K.F_PB, K.F_ETA, K.F_SF):
+        assert np.array_equal(full[row], lean[row]), row

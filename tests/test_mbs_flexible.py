@@ -196,3 +196,46 @@ def test_friction_torque_check_passes_petroff_and_flags_the_measured_runaway():
     # the same torque at ten times the load (a friction coefficient of 0.09) is plausible
     check_friction_torque("MB1", b, SimpleNamespace(force=np.array([0.0, 4.4e5]), friction_torque=-1548.3,
                                                     min_film_thickness=1.41e-6, max_pressure=984e6))
+
+
+def test_edge_relief_profile_closed_form_and_in_the_film():
+    """The shells' edge relief (engine TOML, declared): the cell values are the parabola
+    depth ((|z| - (W/2 - L)) / L)^2 outside W/2 - L and 0 inside, on every bearing and angle; in the film the
+    relief opens the gap by exactly its value: a centred journal tilted by 1 mrad (slow spin, so pressures and
+    lining deformation are negligible, < 10 nm) has its thinnest film at the edge cell,
+    c - tilt z_edge cos(pi / n_circ) + relief(z_edge)."""
+    from crankehd.analysis.bearing_setup import edge_relief_profile, engine_bearings
+    from crankehd.ehd import FilmSolver
+    engine = load_engine()
+    mb = engine.main_bearings
+    depth, length = mb.edge_relief_depth, mb.edge_relief_length
+    assert 0.0 < depth < 0.5 * mb.radial_clearance and 0.0 < length < 0.5 * min(mb.widths)
+    grid = (36, 12)
+    flat, oil = engine_bearings(engine, grid=grid, edge_relief_depth=0.0)
+    relieved, _ = engine_bearings(engine, grid=grid)
+    for b, w in zip(relieved, mb.widths):
+        z = b.cell_z()
+        expected = np.where(np.abs(z) > w / 2 - length, depth * ((np.abs(z) - (w / 2 - length)) / length) ** 2, 0.0)
+        assert np.allclose(b.profile_array(), expected[None, :], atol=1e-15, rtol=0)
+        assert np.allclose(edge_relief_profile(w, grid[1], depth, length), expected, atol=1e-15, rtol=0)
+    tilt = 1e-3
+    h = []
+    for b in (flat[4], relieved[4]):
+        res = FilmSolver(b, oil).evaluate(0.0, 0.0, 0.0, 0.0, 1.0, tilt=(0.0, tilt))
+        h.append(res.min_film_thickness)
+    z_edge = abs(relieved[4].cell_z()[0])
+    c = mb.radial_clearance
+    # thinnest cell: the first circumferential cell centre, half a cell (pi / n_circ) from the tilt plane
+    assert h[0] == pytest.approx(c - tilt * z_edge * np.cos(np.pi / grid[0]), abs=1e-8)
+    assert h[1] - h[0] == pytest.approx(relieved[4].profile_array()[0, 0], abs=1e-8)
+
+
+def test_edge_relief_bad_input_names_the_field(tmp_path):
+    from crankehd.errors import InputError
+    text = REFERENCE_ENGINE.read_text()
+    bad = text.replace("shell_edge_relief_depth_m = { value = 5e-6", "shell_edge_relief_depth_m = { value = 30e-6")
+    bad = bad.replace("range = [0.0, 15e-6]", "range = [0.0, 40e-6]")
+    path = tmp_path / "engine.toml"
+    path.write_text(bad)
+    with pytest.raises(InputError, match="shell_edge_relief_depth_m"):
+        load_engine(path)

@@ -91,3 +91,43 @@ def test_axis_rate_of_a_spinning_tilted_journal():
     # a pure tilting motion about x
     rates = journal_axis_rate((0.0, 0.0, 0.0), (0.5, 0.0, 0.0))
     assert rates == pytest.approx((0.5, 0.0))
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+def test_imposed_tilt_gives_a_restoring_film_moment_in_the_coupled_model(engine, axis):
+    """Journals pushed off-centre (0.7 c) along one axis on a tilted straight crank: through the coupling (the
+    connector law Exudyn applies to the journals) every film pushes its journal back and its moment turns the
+    journal back towards the shell axis, and both equal the film solver's own force and moment (design B's
+    offset trick keeps them exact). Physical reference: the hydrodynamic wedge of a loaded journal is thickest
+    in pressure where the film is thinnest, so an axial gap gradient (tilt) is resisted (Reynolds 1886; e.g.
+    Hamrock, Schmid and Jacobson 2004, Fundamentals of Fluid Film Lubrication, ch. 10, short bearing)."""
+    from crankehd.analysis.bearing_setup import engine_bearings
+    from crankehd.ehd import FilmSolver
+    from crankehd.mbs.coupling import EHDBearings
+
+    c = engine.main_bearings.radial_clearance
+    z = np.array(engine.main_bearings.positions)
+    slope = 2e-5  # rad; across the 0.5 m shaft: +-5 um of the 42.5 um clearance
+    offsets = np.zeros((len(z), 2))
+    # 0.58-0.82 c: well above the eccentricity at which the groove's feed pressure (0.5 MPa on the upper shell,
+    # ~200 N down) dominates the film force
+    offsets[:, axis] = -0.7 * c + slope * (z - z.mean())
+    curve = curve_for(engine, 1600.0)
+    model = build_crank_train(engine, curve, 1600.0, journal_offsets=offsets)
+    brgs, oil = engine_bearings(engine, grid=(36, 9))
+    law = EHDBearings([FilmSolver(b, oil) for b in brgs])
+    law.install(model)
+    model.mbs.Assemble()
+    law.update(0.0)
+    tilt_index = 4 if axis == 0 else 3  # x offset growing with z = rotation about +y; y offset = rotation about -x
+    on_journal = -law.connector_forces()
+    for i, ((u, th, v, w), res) in enumerate(zip(law.states(), law.results)):
+        assert u[axis] == pytest.approx(offsets[i, axis], abs=1e-9)
+        tilt = th[tilt_index - 3]  # th[0] = tilt about x, th[1] = tilt about y
+        assert abs(tilt) == pytest.approx(slope, rel=1e-3)
+        force, moment = on_journal[i, axis], on_journal[i, tilt_index]
+        assert force > 100.0  # N; pushes the journal back to the centre (+ along the axis it was moved)
+        # N m; turns it back (restoring; measured 0.08-1.5 N m)
+        assert moment * tilt < 0.0 and abs(moment) > 0.05
+        assert force == pytest.approx(res.force[axis], rel=1e-6)
+        assert moment == pytest.approx(res.moment[tilt_index - 3], rel=1e-6, abs=1e-6)

@@ -154,6 +154,8 @@ class MainBearings:
     boundary_friction_coefficient: float
     roughness_orientation_gamma: float
     positions: tuple[float, ...]  # axial position of each centre plane (m), MB1 at z = 0
+    edge_relief_depth: float = 0.0   # m, radial bore relief at each shell edge (0: cylindrical bore)
+    edge_relief_length: float = 0.0  # m, axial length from each edge over which the relief runs out
 
     @property
     def composite_roughness(self) -> float:
@@ -325,7 +327,17 @@ def _main_bearings(t: ParameterTable, pitch: float) -> MainBearings:
         sigma_over_beta=t.number("sigma_over_beta", 0.0, 0.1),
         boundary_friction_coefficient=t.number("boundary_friction_coefficient", 0.0, 0.5),
         roughness_orientation_gamma=t.number("roughness_orientation_gamma", 0.1, 1.0),
-        positions=tuple(i * pitch for i in range(count)))
+        positions=tuple(i * pitch for i in range(count)),
+        edge_relief_depth=t.optional_number("shell_edge_relief_depth_m", 0.0, 50e-6, "m") or 0.0,
+        edge_relief_length=t.optional_number("shell_edge_relief_length_m", 1e-4, 0.05, "m") or 0.0)
+    if mb.edge_relief_depth > 0.0:
+        if mb.edge_relief_length <= 0.0:
+            raise InputError(f"{t.where}.shell_edge_relief_depth_m = {mb.edge_relief_depth:g} m needs "
+                             "shell_edge_relief_length_m (m, the axial run-out length from each edge)")
+        check_range(f"{t.where}.shell_edge_relief_length_m", mb.edge_relief_length, 1e-4, 0.5 * min(mb.widths),
+                    unit="m (at most half the narrowest bearing width)")
+        check_range(f"{t.where}.shell_edge_relief_depth_m", mb.edge_relief_depth, 0.0, 0.5 * mb.radial_clearance,
+                    unit="m (at most half the radial clearance)")
     check_range(f"{t.where}.cavitation_pressure_Pa", mb.cavitation_pressure_abs, 0.0, mb.ambient_pressure_abs,
                 unit="Pa (absolute, at most the ambient pressure)")
     return mb

@@ -7,8 +7,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from ..config import Engine, load_engine
 from ..ehd import Bearing, Groove, Lubricant
+from ..ehd.bearing import DEFAULT_GRID
 from ..ehd.contact import composite_modulus, greenwood_tripp_K
 from ..errors import InputError
 from ..validate import check_range
@@ -16,7 +19,26 @@ from ..validate import check_range
 CELSIUS = 273.15
 
 
-def engine_bearings(engine, *, viscosity=None, radial_clearance=None, grid=None):
+def edge_relief_profile(width, n_axial, depth, length):
+    """Radial bore relief at the axial cell centres of a shell (m, + = larger gap), shape (n_axial,).
+
+    Parabolic run-out over ``length`` m from each edge to ``depth`` m at the edge:
+    ``depth * ((|z| - (width/2 - length)) / length)^2`` for ``|z| > width/2 - length``, 0 inside: an assumed
+    smooth shape for a crowned shell or for the edge wear a shell takes when it runs in under a tilted journal
+    (the values are declared in the engine TOML). Cells on the grid of :meth:`crankehd.ehd.Bearing.cell_z`.
+    ``depth`` >= 0, 0 < ``length`` <= width/2 (m).
+    """
+    width = check_range("width", width, 1e-4, 10.0, unit="m")
+    depth = check_range("edge relief depth", depth, 0.0, 1e-3, unit="m")
+    if depth == 0.0:
+        return np.zeros(int(n_axial))
+    length = check_range("edge relief length", length, 0.0, 0.5 * width, unit="m", low_inclusive=False)
+    z = -0.5 * width + (np.arange(int(n_axial)) + 0.5) * (width / int(n_axial))
+    run = np.clip((np.abs(z) - (0.5 * width - length)) / length, 0.0, None)
+    return depth * run**2
+
+
+def engine_bearings(engine, *, viscosity=None, radial_clearance=None, grid=None, edge_relief_depth=None):
     """The main bearings (list of :class:`crankehd.ehd.Bearing`, MB1..MBn) and the :class:`Lubricant` of an engine.
 
     From ``[main_bearings]``: diameter, each bearing's width, radial clearance, the partial groove in the shell
@@ -27,7 +49,8 @@ def engine_bearings(engine, *, viscosity=None, radial_clearance=None, grid=None)
     Greenwood-Tripp K and area coefficient from ``summit_density_product`` and ``sigma_over_beta``
     (:func:`crankehd.ehd.contact.greenwood_tripp_K`) with E* of the crankshaft steel against the lining
     (:func:`crankehd.ehd.contact.composite_modulus`); boundary friction coefficient; the lining (thickness,
-    modulus, Poisson ratio) on a rigid housing.
+    modulus, Poisson ratio) on a rigid housing; the shells' axial edge relief ``shell_edge_relief_depth_m`` over
+    ``shell_edge_relief_length_m`` (:func:`edge_relief_profile`, optional, none if absent).
     From ``[oil]``: the study's oil law (Roelands piezoviscosity and Dowson-Higginson density as flagged), with the
     viscosity ``viscosity_at_supply_Pa_s`` at the supply temperature, the density at the supply temperature from
     ``density_15C`` and the thermal expansion, and the ASTM D341 temperature slope fitted through the grade's
@@ -43,6 +66,8 @@ def engine_bearings(engine, *, viscosity=None, radial_clearance=None, grid=None)
         Overrides the radial clearance of every main bearing (m), [1e-6, 1e-3] (the DoE factor C).
     grid : (int, int), optional
         (circumferential, axial) cells of every bearing; default the solver's default grid.
+    edge_relief_depth : float, optional
+        Overrides the shells' edge relief depth (m), [0, c/2] (0: cylindrical bores), for sensitivity studies.
 
     Returns
     -------
@@ -68,7 +93,16 @@ def engine_bearings(engine, *, viscosity=None, radial_clearance=None, grid=None)
                   lining_poisson=mb.lining_poissons_ratio)
     if grid is not None:
         common["grid"] = tuple(grid)
-    bearings = [Bearing(width=w, **common) for w in mb.widths]
+    depth = mb.edge_relief_depth if edge_relief_depth is None else check_range(
+        "edge_relief_depth", edge_relief_depth, 0.0, 0.5 * c, unit="m")
+    length = mb.edge_relief_length if mb.edge_relief_length > 0.0 else 0.25 * min(mb.widths)
+    n_circ, n_axial = common.get("grid", DEFAULT_GRID)
+    bearings = []
+    for w in mb.widths:
+        profile = None
+        if depth > 0.0:  # the same relief at every angle: the shell's edge is relieved all round
+            profile = np.repeat(edge_relief_profile(w, n_axial, depth, length)[None, :], n_circ, axis=0)
+        bearings.append(Bearing(width=w, bore_profile=profile, **common))
     return bearings, engine_lubricant(engine, viscosity=viscosity)
 
 

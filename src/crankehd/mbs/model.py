@@ -154,10 +154,16 @@ def fit_line(z, offsets):
     return float(x0), float(y0), float(-ay), float(ax)
 
 
+DEFAULT_FLEXIBLE_MODES = 20  # free-free elastic modes (+ 18 radial static corrections) of the default crankshaft
+
+
 def _default_reduced(engine):
-    """The engine's Craig-Bampton crankshaft (crankehd.fem, disk-cached)."""
+    """The engine's reduced crankshaft (crankehd.fem, disk-cached): :data:`DEFAULT_FLEXIBLE_MODES` free-free modes
+    + 18 radial residual-flexibility vectors (38 coordinates). Measured against the full 66-coordinate
+    Craig-Bampton basis over the firing of cylinder 4 at 1600 rpm (90x24, 0.5 deg): MB5 peak tilt 1.16 vs 1.11
+    mrad, mean friction power 4785 vs 4773 W (scratch study of issue 5, helper mbs_flex3)."""
     from ..fem.reduced import reduced_crankshaft
-    return reduced_crankshaft(engine)
+    return reduced_crankshaft(engine, modes=DEFAULT_FLEXIBLE_MODES)
 
 
 def build_crank_train(engine: Engine, curve: PressureCurve, speed_rpm: float, *, start_angle_deg: float = 0.0,
@@ -187,8 +193,8 @@ def build_crank_train(engine: Engine, curve: PressureCurve, speed_rpm: float, *,
         undeformed on their least-squares line (translation and tilt, :func:`fit_line`), rods and pistons on
         the displaced crank. Default: all centred.
     crankshaft : "rigid" or "flexible"
-        "flexible": the Craig-Bampton crankshaft (``reduced``, default
-        :func:`crankehd.fem.reduced.reduced_crankshaft` of the engine) as ``ObjectFFRFreducedOrder`` (rigid node
+        "flexible": the reduced crankshaft (``reduced``, default :func:`_default_reduced`: 20 modes + 18 static
+        corrections) as ``ObjectFFRFreducedOrder`` (rigid node
         Rxyz) with the virtual-node interface markers of :func:`crankehd.mbs.flexible.add_crankshaft` (journals
         MB1..MB5, pins PIN1..PIN4, on the axis); its own mass distribution replaces the TOML throw data.
     reduced : ReducedCrankshaft or None

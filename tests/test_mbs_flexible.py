@@ -239,3 +239,22 @@ def test_edge_relief_bad_input_names_the_field(tmp_path):
     path.write_text(bad)
     with pytest.raises(InputError, match="shell_edge_relief_depth_m"):
         load_engine(path)
+
+
+@pytest.mark.parametrize("start_deg", [120.0, 270.0])
+def test_flexible_crank_starts_at_any_crank_angle(coarse_reduced, start_deg):
+    """Exudyn keeps the flexible body's start rotation as Rxyz angles in (-180, 180] deg; the drive must still
+    hold the crank at the prescribed angle start + omega t (before the fix a start at 270 deg wound the drive
+    spring by a full turn and the first film solve failed). Linear bearings, 2 deg."""
+    from crankehd.loads import curve_for
+    from crankehd.mbs.coupling import LinearBearings
+    from crankehd.mbs.model import build_crank_train
+    from crankehd.mbs.simulate import Integrator
+    engine = load_engine()
+    model = build_crank_train(engine, curve_for(engine, 1600.0), 1600.0, start_angle_deg=start_deg,
+                              crankshaft="flexible", reduced=coarse_reduced)
+    integ = Integrator(model, LinearBearings(), step_deg=0.5)
+    integ.advance(2.0)
+    for s in integ.samples:
+        assert s.crank_angle == pytest.approx(model.crank_angle(s.t), abs=1e-3)  # rad
+        assert abs(s.drive_torque) < 5e3  # N m; a full turn of wind-up would be 2 pi x the drive stiffness

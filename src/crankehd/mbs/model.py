@@ -260,7 +260,11 @@ def build_crank_train(engine: Engine, curve: PressureCurve, speed_rpm: float, *,
                                                    check_range("modal_damping_ratio", modal_damping_ratio,
                                                                0.0, 0.5)))
         n_crank, b_crank = flex.rigid_node, flex.object_number
+        # Exudyn stores the start rotation as Rxyz angles in (-pi, pi]: a start at 270 deg is kept as -90 deg,
+        # and the drive would then pull the crank through a full turn (measured: the first film solve failed at
+        # every start in (180, 360) deg). The crank angle is the coordinate plus this reference, unwrapped.
         angle_reference = float(mbs.GetNodeParameter(n_crank, "referenceCoordinates")[5])
+        angle_reference += 2.0 * math.pi * round((theta0 - angle_reference) / (2.0 * math.pi))
         mp_ = reduced.mass_properties
         from exudyn.utilities import RigidBodyInertia
         inertia = RigidBodyInertia(mass=mp_.mass, inertiaTensor=np.asarray(mp_.inertia_cg),

@@ -2,41 +2,79 @@
 1600 rpm, fired, reference engine.
 
 Run: /work/main/.venv/bin/python benchmarks/cycle.py [--grid 90x24] [--step-deg 0.5] [--degrees 720]
-     [--crankshaft rigid|flexible] [--modes 20] [--friction-tangent]
-Default: the issue's benchmark setting, 90 x 24 cells per bearing, a 0.5 deg step, one full 720 deg cycle after
-a 20 deg run-in (not timed: Numba compilation, the journals settle). ``--crankshaft flexible --modes 20`` is the
-issue's ">= 20 modes" setting (20 free-free elastic modes + 18 static corrections of crankehd.fem); without
-``--modes`` the full Craig-Bampton basis (66). ``--degrees D`` times only D deg and extrapolates (marked).
-Prints: wall time (measured and per 720 deg), the share in the EHD solver (FilmSolver.evaluate), in Exudyn and in
-the glue between them (state read-out, tangent/load set-up), residuals (film solves per bearing) and tangents per
-step, Jacobians per step, the peak memory (RSS) and the machine load (uptime).
+     [--crankshaft rigid|flexible] [--modes 20] [--friction-tangent] [--newton-abs-tolerance N]
+     [--tangent-every N] [--linear-solver EXUdense|EigenDense]
+Default: the settings of ``crankehd run`` with no options (read from its argument parser: grid, step, crankshaft,
+modes; the coupling and Newton settings are those of ``run_cycles`` and ``Integrator``), one full 720 deg cycle
+after a 20 deg run-in (not timed: Numba compilation, the journals settle). ``--crankshaft flexible --modes 20`` is
+the issue's ">= 20 modes" setting (20 free-free elastic modes + 18 static corrections of crankehd.fem); without
+``--modes 0`` the full Craig-Bampton basis (66). ``--degrees D`` times only D deg and extrapolates (marked).
+Prints: wall and CPU time (measured and per 720 deg), the share in the EHD solver (FilmSolver.evaluate), in
+Exudyn and in the glue between them (state read-out, tangent/load set-up), residuals (film solves per bearing)
+and tangents per step, Jacobians per step, Exudyn's own timers per step (Jacobian, factorisation, residual), the
+peak memory (RSS) and the machine load (uptime) before and after: the machine is shared, so compare changes by
+CPU time or by A/B runs taken back to back.
 Target (issue 5): <= 60 s per cycle, < 2 GB.
 """
 
 import argparse
+import inspect
 import math
 import os
 import resource
 import time
 
 from crankehd.analysis.bearing_setup import engine_bearings
+from crankehd.cli import build_parser
+from crankehd.cli import run as cli_run
 from crankehd.cli.run import parse_grid
 from crankehd.config import load_engine
 from crankehd.ehd import FilmSolver
 from crankehd.errors import ConvergenceError
 from crankehd.loads import curve_for
 from crankehd.mbs.coupling import EHDBearings
+from crankehd.mbs.cycle import run_cycles
 from crankehd.mbs.model import build_crank_train
 from crankehd.mbs.simulate import Integrator
 
+RUN_IN_DEG = 20.0
+EXUDYN_TIMERS = ("jacobianODE2", "factorization", "ODE2RHS", "massMatrix", "python")
+
+
+def run_defaults():
+    """The settings ``crankehd run MODEL --speed 1600 --out DIR`` uses: its parser's defaults and the keyword
+    defaults of :func:`crankehd.mbs.cycle.run_cycles` that the command does not set."""
+    cli = build_parser().parse_args(["run", "MODEL", "--speed", "1600", "--out", "OUT"])
+    kw = {k: p.default for k, p in inspect.signature(run_cycles).parameters.items()
+          if p.default is not inspect.Parameter.empty}
+    # the command maps "no --modes" to its DEFAULT_MODES (0 = the full Craig-Bampton basis)
+    modes = cli.modes if cli.modes is not None else getattr(cli_run, "DEFAULT_MODES", None)
+    return {"grid": cli.grid, "step_deg": cli.step_deg, "crankshaft": cli.crankshaft, "modes": modes,
+            "tangent_every": kw["tangent_every"]}
+
+
+def uptime():
+    return " ".join(f"{v:.2f}" for v in os.getloadavg())
+
+
+def exudyn_timers(solver):
+    """Exudyn's accumulated solver timers (s); zeros in exudynCPPfast, which has no timers."""
+    t = solver.timer
+    return {k: float(getattr(t, k)) for k in EXUDYN_TIMERS}
+
 
 def main():
+    d = run_defaults()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--grid", default="90x24")
-    ap.add_argument("--step-deg", type=float, default=0.5)
+    ap.add_argument("--grid", default=d["grid"])
+    ap.add_argument("--step-deg", type=float, default=d["step_deg"])
     ap.add_argument("--degrees", type=float, default=720.0)
-    ap.add_argument("--crankshaft", choices=["rigid", "flexible"], default="rigid")
-    ap.add_argument("--modes", type=int, default=None)
+    ap.add_argument("--crankshaft", choices=["rigid", "flexible"], default=d["crankshaft"])
+    ap.add_argument("--modes", type=int, default=d["modes"])
+    ap.add_argument("--tangent-every", type=int, default=d["tangent_every"])
+    ap.add_argument("--newton-abs-tolerance", type=float, default=None,
+                    help="Newton residual tolerance (N), default that of Integrator")
+    ap.add_argument("--linear-solver", default=None, help="Exudyn linear solver, default that of Integrator")
     ap.add_argument("--friction-tangent", action="store_true",
                     help="add the finite-difference friction row and spin column to the connector tangent")
     args = ap.parse_args()
@@ -46,54 +84,68 @@ def main():
     reduced = None
     if args.crankshaft == "flexible":
         from crankehd.fem.reduced import reduced_crankshaft
-        reduced = reduced_crankshaft(engine, modes=args.modes)
+        reduced = reduced_crankshaft(engine, modes=args.modes or None)
     bearings, oil = engine_bearings(engine, grid=grid)
-    model = build_crank_train(engine, curve, 1600.0, start_angle_deg=-20.0, crankshaft=args.crankshaft,
+    model = build_crank_train(engine, curve, 1600.0, start_angle_deg=-RUN_IN_DEG, crankshaft=args.crankshaft,
                               reduced=reduced)
-    law = EHDBearings([FilmSolver(b, oil) for b in bearings], friction_tangent=args.friction_tangent)
-    integ = Integrator(model, law, step_deg=args.step_deg)
+    law = EHDBearings([FilmSolver(b, oil) for b in bearings], friction_tangent=args.friction_tangent,
+                      tangent_every=args.tangent_every)
+    options = {}
+    if args.newton_abs_tolerance is not None:
+        options["newton_abs_tolerance"] = args.newton_abs_tolerance
+    if args.linear_solver is not None:
+        options["linear_solver"] = args.linear_solver
+    integ = Integrator(model, law, step_deg=args.step_deg, **options)
     try:
-        integ.advance(20.0)  # run-in (Numba compilation, the journals settle), not timed
+        integ.advance(RUN_IN_DEG)  # run-in (Numba compilation, the journals settle), not timed
     except ConvergenceError as exc:
         print("  FAILED in the 20 deg run-in:", str(exc).replace("\n", " ")[:900])
         return 1
     e0, g0, x0, c0, s0 = law.time_ehd, law.time_glue, integ.time_exudyn, law.calls, len(integ.samples)
-    tg0, j0 = law.tangents, integ.solver.it.newtonJacobiCount
-    t0 = time.perf_counter()
+    tg0, j0, tm0 = law.tangents, integ.solver.it.newtonJacobiCount, exudyn_timers(integ.solver)
+    load0 = uptime()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     failed = None
     try:
         integ.advance(args.degrees)
-    except ConvergenceError as exc:  # report what ran (the flexible crank is not yet robust near firing)
+    except ConvergenceError as exc:  # report what ran
         failed = str(exc).split(" (")[0]
         print("  error:", str(exc).replace("\n", " ")[:900])
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
     ehd, glue = law.time_ehd - e0, law.time_glue - g0
     exudyn = (integ.time_exudyn - x0) - ehd - glue
     other = wall - (integ.time_exudyn - x0)
     steps = max(len(integ.samples) - s0, 1)
+    tm = {k: (v - tm0[k]) / steps * 1e3 for k, v in exudyn_timers(integ.solver).items()}
     n = len(bearings)
-    done_deg = math.degrees(integ.t * model.omega) - 20.0
+    done_deg = math.degrees(integ.t * model.omega) - RUN_IN_DEG
     partial = done_deg < 720.0 - 1e-6
-    per_cycle = wall * 720.0 / max(done_deg, 1e-9)
+    scale = 720.0 / max(done_deg, 1e-9)
     mem = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     modes = model.flexible[0].n_modes if model.flexible is not None else 0
     print(f"full cycle, 1600 rpm fired, {args.crankshaft} crank ({modes} modal coordinates), grid "
-          f"{grid[0]}x{grid[1]}, step {args.step_deg:g} deg, "
-          f"friction tangent {'on' if law.friction_tangent else 'off'}")
+          f"{grid[0]}x{grid[1]}, step {args.step_deg:g} deg, tangent every {law.tangent_every} steps, Newton "
+          f"tolerance {integ.settings.timeIntegration.newton.absoluteTolerance:g} N, linear solver "
+          f"{integ.settings.linearSolver.solverType}, friction tangent {'on' if law.friction_tangent else 'off'}")
     if failed:
         print(f"  FAILED after {done_deg:.0f} deg: {failed}")
-    print(f"  measured {done_deg:g} deg: {wall:.1f} s wall, {steps} steps ({wall / steps * 1e3:.1f} ms/step), "
-          f"{(law.calls - c0) / n / steps:.2f} residuals (film solves per bearing) per step, "
-          f"{(law.tangents - tg0) / n / steps:.2f} tangents per bearing per step, "
+    print(f"  measured {done_deg:g} deg: {wall:.1f} s wall, {cpu:.1f} s CPU, {steps} steps "
+          f"({wall / steps * 1e3:.1f} ms/step), {(law.calls - c0) / n / steps:.2f} residuals (film solves per "
+          f"bearing) per step, {(law.tangents - tg0) / n / steps:.2f} tangents per bearing per step, "
           f"{(integ.solver.it.newtonJacobiCount - j0) / steps:.2f} Jacobians per step")
     if done_deg >= 10.0:
-        print(f"  per 720 deg cycle{' (extrapolated)' if partial else ''}: {per_cycle:.1f} s   (target 60 s: "
-              f"ratio {per_cycle / 60.0:.2f})")
+        print(f"  per 720 deg cycle{' (extrapolated)' if partial else ''}: {wall * scale:.1f} s wall, "
+              f"{cpu * scale:.1f} s CPU   (target 60 s: ratio {wall * scale / 60.0:.2f} wall, "
+              f"{cpu * scale / 60.0:.2f} CPU)")
     print(f"  shares: EHD solver {ehd / wall:.1%}, Exudyn {exudyn / wall:.1%}, glue {glue / wall:.1%}, "
           f"recording/other {other / wall:.1%}")
+    print(f"  per step: EHD {ehd / steps * 1e3:.1f} ms ({ehd / max(law.calls - c0, 1) * 1e3:.2f} ms per film "
+          f"solve), Exudyn {exudyn / steps * 1e3:.1f} ms (its timers: Jacobian {tm['jacobianODE2']:.1f}, "
+          f"factorisation {tm['factorization']:.1f}, residual {tm['ODE2RHS']:.1f}, Python user functions incl. "
+          f"the coupling {tm['python']:.1f}), glue {glue / steps * 1e3:.1f} ms")
     print(f"  peak memory (RSS) {mem:.0f} MB   (target < 2048 MB)")
     print(f"  chunks repeated with a smaller step: {integ.chunks_repeated}")
-    print(f"  machine load (uptime): {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}")
+    print(f"  machine load (uptime 1/5/15 min): before {load0}, after {uptime()}  (2 cores, shared)")
     return 0
 
 

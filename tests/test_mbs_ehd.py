@@ -53,7 +53,8 @@ def test_static_side_load_moves_journal_toward_it(engine):
 
 @pytest.fixture(scope="module")
 def fired_run(engine):
-    """1600 rpm fired on coarse films: 30 deg run-in from 120 deg, then 60 deg over the firing of cylinder 3 (180 deg)."""
+    """1600 rpm fired on coarse films: 30 deg run-in from 120 deg, then 60 deg over the firing of cylinder 3
+    (180 deg)."""
     curve = curve_for(engine, 1600.0)
     model = build_crank_train(engine, curve, 1600.0, start_angle_deg=120.0)
     law = _ehd(engine)
@@ -90,8 +91,11 @@ def test_film_friction_resists_rotation(fired_run):
 def test_cli_run_short(tmp_path):
     from crankehd.cli import main
     out = tmp_path / "run"
+    # the command's default model (the flexible crankshaft) on a coarse film: 24x5 (16x3 failed in the first
+    # film solve of the flexible crank, centred start with the shell edge relief; 24x5 runs in ~3 s)
     code = main(["run", "models/reference_engine.toml", "--speed", "1600", "--cycles", "1", "--degrees", "10",
-                 "--grid", "16x3", "--step-deg", "1", "--run-in-deg", "0", "--out", str(out), "--no-progress", "--no-plots"])
+                 "--grid", "24x5", "--step-deg", "1", "--run-in-deg", "0", "--out", str(out), "--no-progress",
+                 "--no-plots"])
     assert code == 0
     for name in ("bearing_loads.parquet", "bearing_loads.csv", "film.parquet", "drive.parquet", "summary.json"):
         assert (out / name).exists(), name
@@ -133,10 +137,55 @@ def test_interrupt_keeps_finished_cycles(engine, tmp_path):
             os.kill(os.getpid(), signal.SIGINT)
 
     with pytest.raises(KeyboardInterrupt):
-        run_cycles(engine, 1600.0, curve_for(engine, 1600.0), grid=(16, 3), step_deg=1.0, max_cycles=3,
-                   cycle_deg=10.0, run_in_deg=0.0, out_dir=tmp_path, on_cycle=interrupt_once)
+        run_cycles(engine, 1600.0, curve_for(engine, 1600.0), crankshaft="rigid", grid=(16, 3), step_deg=1.0,
+                   max_cycles=3, cycle_deg=10.0, run_in_deg=0.0, out_dir=tmp_path, on_cycle=interrupt_once)
     kept = read_cycle_result(tmp_path)
     assert kept.meta["cycles"] == 1
     assert len(kept.bearings) >= 10 * 5  # at least one row per degree and bearing (the step may be halved)
     assert kept.bearings["crank_angle_deg"].max() == pytest.approx(10.0)
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def _friction_power_and_min_film(samples):
+    """Mean friction power per bearing (W: journal-on-shell z torque x crank speed) and the smallest film
+    thickness per bearing (m) over the samples."""
+    power = np.mean([s.bearing[:, 5] * s.omega for s in samples], axis=0)
+    h_min = np.min([[e.min_film_thickness for e in s.evaluations] for s in samples], axis=0)
+    return power, h_min
+
+
+def test_newton_tolerance_converged(fired_run, engine):
+    """The default Newton tolerance (10 N) against a 1000x tighter one (0.01 N, Exudyn's relative 1e-7 of the
+    ~1e5 N predictor residual as before) over the same 60 deg through a firing: a numerical-convergence check
+    of the setting (the reference is the tighter solution). Friction power of every bearing and its minimum
+    film within 0.5 % (issue 5 speed brief). Measured: 2e-5 and 1e-5 (flexible crank, 36x9, full cycle: the
+    study in crankehd.mbs.simulate.Integrator)."""
+    from crankehd.mbs.simulate import NEWTON_ABS_TOLERANCE
+
+    _, curve, _, law, samples = fired_run
+    assert NEWTON_ABS_TOLERANCE == pytest.approx(10.0)
+    model = build_crank_train(engine, curve, 1600.0, start_angle_deg=120.0)
+    tight = _ehd(engine)
+    integ = Integrator(model, tight, step_deg=1.0, newton_abs_tolerance=0.01, newton_tolerance=1e-7)
+    integ.advance(30.0)
+    start = len(integ.samples)
+    integ.advance(60.0)
+    ref = integ.samples[start - 1:]
+    assert len(ref) == len(samples)
+    p, h = _friction_power_and_min_film(samples)
+    p_ref, h_ref = _friction_power_and_min_film(ref)
+    assert np.all(p_ref > 1.0)
+    np.testing.assert_allclose(p, p_ref, rtol=5e-3)
+    np.testing.assert_allclose(h, h_ref, rtol=5e-3)
+    assert tight.calls > law.calls  # the tight tolerance costs film solves (else the test compares nothing)
+
+
+def test_integrator_rejects_bad_solver_settings(engine):
+    from crankehd.errors import InputError
+
+    model = build_crank_train(engine, curve_for(engine, 1600.0), 1600.0)
+    with pytest.raises(InputError, match="linear_solver"):
+        Integrator(model, _ehd(engine), linear_solver="LU")
+    model = build_crank_train(engine, curve_for(engine, 1600.0), 1600.0)
+    with pytest.raises(InputError, match="newton_abs_tolerance"):
+        Integrator(model, _ehd(engine), newton_abs_tolerance=-1.0)

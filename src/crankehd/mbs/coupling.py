@@ -45,11 +45,15 @@ def journal_axis_rate(rotation, angular_velocity):
     The axis a = R e_z = (sin t1, -sin t0 cos t1, cos t0 cos t1) depends only on the tilts t0, t1; its rate is
     w x a. Using w_x, w_y directly would add the spin times the tilt (omega t ~ the tilt rate itself).
     """
+    # scalar arithmetic: called per bearing and Newton residual (np.cross took 65 us, this 5 us)
     t0, t1 = float(rotation[0]), float(rotation[1])
-    a = np.array([math.sin(t1), -math.sin(t0) * math.cos(t1), math.cos(t0) * math.cos(t1)])
-    da = np.cross(np.asarray(angular_velocity, dtype=float), a)
-    rate_t1 = da[0] / max(math.cos(t1), 1e-12)
-    rate_t0 = -(da[1] + math.sin(t0) * math.sin(t1) * rate_t1) / max(math.cos(t0) * math.cos(t1), 1e-12)
+    s0, c0, s1, c1 = math.sin(t0), math.cos(t0), math.sin(t1), math.cos(t1)
+    a0, a1, a2 = s1, -s0 * c1, c0 * c1
+    wx, wy, wz = (float(angular_velocity[0]), float(angular_velocity[1]), float(angular_velocity[2]))
+    da0 = wy * a2 - wz * a1  # (w x a)_x
+    da1 = wz * a0 - wx * a2  # (w x a)_y
+    rate_t1 = da0 / max(c1, 1e-12)
+    rate_t0 = -(da1 + s0 * s1 * rate_t1) / max(c0 * c1, 1e-12)
     return rate_t0, rate_t1
 
 
@@ -206,6 +210,8 @@ class EHDBearings(_BearingLaw):
         self.last_args = [None] * len(self.solvers)
         self.reset_maps()
         self.D = [np.zeros((6, 6)) for _ in self.solvers]
+        self.K_inv = [None] * len(self.solvers)  # inverse of K[TANGENT_IDX, TANGENT_IDX], set with the tangent
+        self._idx = np.array(TANGENT_IDX)
 
     def install(self, model):
         super().install(model)
@@ -225,6 +231,9 @@ class EHDBearings(_BearingLaw):
         self._exu = exu
 
         def pre_newton(mbs_, t, newton_it, disc_it):
+            # also at Exudyn's predictor (newton_it 0): letting the connector's linear law of the previous step
+            # stand in for the film there cost more film solves than it saved (2.33 + 1 instead of 2.12
+            # residuals per step, flexible crank 36x9, 10 N tolerance, measured)
             self.update(t)
             return 0  # no Jacobian request (exudyn ignores the value)
 
@@ -245,6 +254,7 @@ class EHDBearings(_BearingLaw):
         if dt is not None and dt <= 0.0:
             dt = None
         ehd = 0.0
+        idx = self._idx
         for i, (c, (u, th, v, w)) in enumerate(zip(self.model.bearing_connectors, self.states())):
             rates = journal_axis_rate(th, w)
             tangent = self.need_tangent or self._moved(i, u, v, dt)
@@ -254,8 +264,10 @@ class EHDBearings(_BearingLaw):
             self.last_args[i] = args
             ehd += time.perf_counter() - s
             self.calls += 1
-            if not (np.all(np.isfinite(res.force)) and math.isfinite(res.friction_torque)):
-                raise ConvergenceError(f"EHD film of MB{i + 1} returned a non-finite force at t = {t:.6g} s")
+            film = np.array([res.force[0], res.force[1], 0.0, res.moment[0], res.moment[1], res.friction_torque])
+            if not np.isfinite(film).all():
+                raise ConvergenceError(f"EHD film of MB{i + 1} returned a non-finite force or moment at "
+                                       f"t = {t:.6g} s")
             self.results[i] = res
             self.journal[i] = (u, th, v, w, rates)
             if tangent:
@@ -266,26 +278,28 @@ class EHDBearings(_BearingLaw):
                     ehd += self._friction_tangent(i, args, res)  # its film solves count as EHD time
                 mbs.SetObjectParameter(c, "stiffness", self.K[i])
                 mbs.SetObjectParameter(c, "damping", self.D[i])
+                # inverse of the radial/tilt block, kept with the tangent: the offset below needs it at every
+                # residual (np.linalg.solve per bearing and residual was a fifth of the glue)
+                try:
+                    self.K_inv[i] = np.linalg.inv(self.K[i][np.ix_(idx, idx)])
+                except np.linalg.LinAlgError:
+                    self.K_inv[i] = None
             qvec = np.array([u[0], u[1], u[2], th[0], th[1], 0.0])
             wvec = np.array([v[0], v[1], v[2], w[0], w[1], w[2]])
-            film = np.array([res.force[0], res.force[1], 0.0, res.moment[0], res.moment[1], res.friction_torque])
             # the connector law carries the film force and moment itself: offset chosen so that
             # -(K (q - offset) + D qd) = film in the radial and tilt directions. Carrying it as a load on the
             # journal instead left the change of the marker Jacobian under that load (~2x the film force) out
             # of the Newton Jacobian: on the flexible crank Newton then contracted only by 0.6 near firing.
+            Dw = self.D[i] @ wvec
             offset = np.zeros(6)
-            Kb = self.K[i][np.ix_(TANGENT_IDX, TANGENT_IDX)]
-            rhs = film[TANGENT_IDX] + (self.D[i] @ wvec)[TANGENT_IDX]
-            try:
-                offset[TANGENT_IDX] = qvec[TANGENT_IDX] + np.linalg.solve(Kb, rhs)
-            except np.linalg.LinAlgError:
-                offset[:] = 0.0  # singular tangent: all of it as a load (below)
+            if self.K_inv[i] is not None:  # singular tangent: all of the film as a load (below)
+                offset[idx] = qvec[idx] + self.K_inv[i] @ (film[idx] + Dw[idx])
             mbs.SetObjectParameter(c, "offset", offset)
-            f_conn = -(self.K[i] @ (qvec - offset) + self.D[i] @ wvec)
+            f_conn = -(self.K[i] @ (qvec - offset) + Dw)
             base = -(self.base_k[i] @ qvec + self.base_d[i] @ wvec)  # thrust part stays in the connector
             extra = film + base - f_conn  # the friction torque (and round-off)
-            mbs.SetLoadParameter(self.force_loads[i], "loadVector", [extra[0], extra[1], extra[2]])
-            mbs.SetLoadParameter(self.torque_loads[i], "loadVector", [extra[3], extra[4], extra[5]])
+            mbs.SetLoadParameter(self.force_loads[i], "loadVector", extra[:3].tolist())
+            mbs.SetLoadParameter(self.torque_loads[i], "loadVector", extra[3:].tolist())
         self.need_tangent = False
         self.residuals_this_step += 1
         self.time_ehd += ehd

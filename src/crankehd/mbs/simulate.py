@@ -4,8 +4,9 @@ The model is integrated by Exudyn's generalized-alpha solver (``MainSolverImplic
 ``chunk_deg`` crank angle; each chunk's step is ``step_deg`` (deg of crank angle, converted with the drive speed),
 halved (down to ``min_step_deg``) when the previous chunk's thinnest film was thin: below 4 composite roughnesses
 (where Greenwood-Tripp asperity contact starts, shared/engine-data.md), or below ``thin_film_ratio`` times the
-radial clearance when that is given; or when a chunk fails to converge (the chunk is then repeated from its start state with the
-smaller step). After every accepted step a post-step function commits the films and records one sample.
+radial clearance when that is given; or when a chunk fails to converge (the chunk is then repeated from its start
+state with the smaller step). After every accepted step a post-step function commits the films and records one
+sample.
 """
 
 from __future__ import annotations
@@ -16,9 +17,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConvergenceError
+from ..errors import ConvergenceError, InputError
 from ..validate import check_range
 from .model import flexible_energy, mechanical_energy
+
+# Newton residual tolerance (N, N m; L2 norm over all equations): 1e-4 of the 1e5 N firing load (study: Integrator)
+NEWTON_ABS_TOLERANCE = 10.0
 
 
 @dataclass
@@ -43,14 +47,22 @@ class Integrator:
     """Steps a :class:`crankehd.mbs.model.CrankTrain` with a bearing law and records :class:`Sample` objects.
 
     Newton stops when the residual (N, N m: L2 norm over all equations) falls below ``newton_abs_tolerance``
-    (default 0.01 N, 1e-7 of the firing load; 1e-6 N needed 16% more film solves per step, measured) or by
-    ``newton_tolerance`` relative to the step's first residual. ``jacobian_contractivity``: Exudyn's modified
+    (default :data:`NEWTON_ABS_TOLERANCE` = 10 N, 1e-4 of the firing load) or by ``newton_tolerance`` relative
+    to the step's first residual (default 1e-10, so that the absolute tolerance decides: the first residual is
+    that of Exudyn's predictor, ~2e5 N at every step of the fired cycle, so the former relative 1e-7 meant
+    0.02 N). Tolerance study (flexible crank, 20 modes, 36x9, 1600 rpm fired, full cycle, A/B on one tree):
+    0.02 N -> 1 N -> 10 N -> 100 N took 3.86 -> 2.82 -> 2.13 -> 2.00 film solves per bearing and step (2 is the
+    least: predictor + one update); from 0.02 N to 10 N the cycle-mean friction power of every bearing changed
+    by < 2e-5, MB5 h_min by 0.1 nm and p_max by < 3e-5 (90x24: see benchmarks/cycle.py and the issue note).
+    ``jacobian_contractivity``: Exudyn's modified
     Newton refreshes its Jacobian when an iteration reduces the residual by less than this factor.
+    ``linear_solver``: Exudyn's ``LinearSolverType`` name; "EigenDense" (default) factorises the ~160 coupled
+    equations of the flexible crank train in a quarter of the time of "EXUdense" (measured 0.5 vs 1.8 ms).
     """
 
     def __init__(self, model, law, *, step_deg=0.5, min_step_deg=0.0625, chunk_deg=10.0, thin_film_ratio=None,
-                 spectral_radius=0.9, newton_tolerance=1e-7, newton_abs_tolerance=0.01, jacobian_contractivity=0.5,
-                 jacobian_every_step=True, record_fields=False, progress=None):
+                 spectral_radius=0.9, newton_tolerance=1e-10, newton_abs_tolerance=None, jacobian_contractivity=0.5,
+                 jacobian_every_step=True, linear_solver="EigenDense", record_fields=False, progress=None):
         import exudyn as exu
         self.exu = exu
         self.model = model
@@ -81,8 +93,11 @@ class Integrator:
         ti.verboseMode = 0
         ti.generalizedAlpha.spectralRadius = spectral_radius
         ti.generalizedAlpha.computeInitialAccelerations = True
-        ti.newton.relativeTolerance = newton_tolerance
-        ti.newton.absoluteTolerance = newton_abs_tolerance
+        ti.newton.relativeTolerance = check_range("newton_tolerance", newton_tolerance, 0.0, 1.0,
+                                                  low_inclusive=False)
+        ti.newton.absoluteTolerance = (NEWTON_ABS_TOLERANCE if newton_abs_tolerance is None else
+                                       check_range("newton_abs_tolerance", newton_abs_tolerance, 0.0, 1e4,
+                                                   low_inclusive=False, unit="N"))
         ti.newton.modifiedNewtonContractivity = jacobian_contractivity
         ti.newton.useModifiedNewton = True
         ti.newton.modifiedNewtonJacUpdatePerStep = bool(jacobian_every_step)
@@ -97,7 +112,9 @@ class Integrator:
         s.solution.file.writeInitialValues = False
         s.show.computationTime = False
         s.show.statistics = False
-        s.linearSolver.solverType = exu.LinearSolverType.EXUdense
+        if linear_solver not in ("EXUdense", "EigenDense", "EigenSparse"):
+            raise InputError(f"linear_solver = {linear_solver!r}: allowed 'EXUdense', 'EigenDense', 'EigenSparse'")
+        s.linearSolver.solverType = getattr(exu.LinearSolverType, linear_solver)
         self.settings = s
         self.solver = exu.MainSolverImplicitSecondOrder()
         self.t = 0.0

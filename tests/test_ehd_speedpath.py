@@ -101,3 +101,80 @@ def test_lean_node_fields_fill_what_the_residual_reads():
     assert K.node_fields(*args, full, 0.3, True) and K.node_fields(*args, lean, 0.3, False)
     for row in (K.F_H, K.F_HT, K.F_G, K.F_RHO, K.F_HD, K.F_PB, K.F_ETA, K.F_SF):
         assert np.array_equal(full[row], lean[row]), row
+
+
+def _converged_film(grid=(60, 12)):
+    b = Bearing(diameter=D, width=L, radial_clearance=C, grid=grid, grooves=(Groove(270, 90, 0.004),),
+                supply_pressure=0.5e6)
+    s = FilmSolver(b, Lubricant(viscosity=9.6e-3, density=850.0))
+    s.evaluate(5e-6, -36e-6, 0.0, 0.0, OMEGA)       # e/c 0.86: a cavitated zone
+    film = s._film
+    ctx = film.context(np.array([5e-6, -36e-6, 0.0, 0.0]), np.zeros(4), OMEGA, 0.0, 0.0, s._rt_old, s._u_old)
+    film._linearise(ctx, s._p, s._th)
+    return film, ctx
+
+
+def _reduced_values(film, ctx, J, Jt, ap, at):
+    """CSC values of the reduced matrix A = J a_p + Jt a_t per column, feed rows identity (as fb_reduce)."""
+    fixed = ctx["fixed"]
+    vals = np.empty_like(J)
+    for c in range(film.n):
+        for e in range(film.indptr[c], film.indptr[c + 1]):
+            r = film.indices[e]
+            vals[e] = (1.0 if r == c else 0.0) if fixed[r] else J[e] * ap[c] + Jt[e] * at[c]
+    return vals
+
+
+def test_low_rank_correction_solves_the_changed_matrix():
+    """film.low_rank_correct (Sherman-Morrison-Woodbury, Hager 1989, SIAM Review 31) and the solver's transposed
+    version give the solution of the matrix whose changed columns (cells moved across the cavitation boundary)
+    the factorisation does not know, to round-off: reference SciPy's sparse direct solve of that matrix."""
+    import scipy.sparse.linalg as spla
+    from crankehd.ehd import film as K
+    film, ctx = _converged_film()
+    import scipy.sparse as sp
+    # the formula of the reduced matrix used below is fb_reduce's
+    np.testing.assert_allclose(film.A, _reduced_values(film, ctx, film.J, film.Jt, *_coefficients(film, ctx)),
+                               rtol=1e-13, atol=0)
+    lu = film._factor(ctx)
+    J0, Jt0, ap0, at0 = lu.chord
+    # flip six free cells between the full-film and the cavitated linearisation
+    rng = np.random.default_rng(5)
+    free = np.flatnonzero(~ctx["fixed"])
+    chosen = rng.choice(free, 6, replace=False)
+    film.prim[chosen] = ~film.prim[chosen]
+    film.phia[chosen] = rng.uniform(0.2, 1.0, 6)
+    film.phib[chosen] = rng.uniform(0.2, 1.0, 6)
+    ap1, at1 = _coefficients(film, ctx)
+    A1 = sp.csc_matrix((_reduced_values(film, ctx, J0, Jt0, ap1, at1), film.indices, film.indptr),
+                       shape=(film.n, film.n))
+    cells, dap, dat = np.empty(8, np.int64), np.empty(8), np.empty(8)
+    k = K.changed_columns(film.prim, film.phia, film.phib, ctx["fixed"], True, ctx["p0"], ctx["r0"], ap0, at0,
+                          S.SMW_TOL, cells, dap, dat)
+    assert k == 6 and set(cells[:k]) == set(chosen)
+    b = rng.normal(size=film.n)
+    y = lu.solve(b)
+    film._smw_reset(lu)
+    sym = film.lin.sym
+    assert K.low_rank_correct(y, k, cells, dap, dat, J0, Jt0, film.indptr, film.indices, ctx["fixed"], sym.Fp,
+                              sym.Fi, sym.Fd, lu.F, sym.perm, film.smw_slot, film.smw_cached, film.smw_PT,
+                              film.smw_count)
+    ref = spla.spsolve(A1.tocsc(), b)
+    assert np.abs(y - ref).max() <= 1e-10 * np.abs(ref).max()
+    G = rng.normal(size=(film.n, 4))
+    W = film._low_rank_transposed(ctx, lu)(G)
+    ref_t = spla.spsolve(A1.T.tocsc(), G)
+    assert np.abs(W - ref_t).max() <= 1e-10 * np.abs(ref_t).max()
+    # more changed cells than the cache holds: refactorise (None / -1)
+    film.prim[free[:20]] = ~film.prim[free[:20]]
+    film.phia[free[:20]] = film.phib[free[:20]] = 0.5
+    assert K.changed_columns(film.prim, film.phia, film.phib, ctx["fixed"], True, ctx["p0"], ctx["r0"], ap0, at0,
+                             S.SMW_TOL, cells, dap, dat) == -1
+    assert film._low_rank_transposed(ctx, lu) is None
+
+
+def _coefficients(film, ctx):
+    from crankehd.ehd import film as K
+    ap, at = np.empty(film.n), np.empty(film.n)
+    K.fb_coefficients(film.prim, film.phia, film.phib, ctx["fixed"], True, ctx["p0"], ctx["r0"], ap, at)
+    return ap, at

@@ -50,7 +50,7 @@ from numba import njit
 # --- physics kernels of the companion modules (contract in briefs/ehd_physics.md) ---------------------------------
 from .contact import asperity_pressure
 from .lubricant import density_kernel, viscosity_kernel
-from .linalg import _lu_solve_inplace
+from .linalg import _lu_solve_columns, _lu_solve_inplace
 from .roughness import pressure_flow_factor, shear_flow_factor, shear_stress_factors
 
 INV_SQRT_2PI = 1.0 / math.sqrt(2.0 * math.pi)
@@ -379,6 +379,18 @@ def _fb_linearise(p, theta, R, fixed, p_fix, p_cav, p0, r0, cavitation, rhs, pri
 
 
 @njit(cache=True)
+def schur_coefficients(fixed_c, cavitation, prim_c, phia_c, phib_c, sp, st):
+    """Per column c of the reduced matrix: ``A = J a_p + Jt a_t`` and ``E = J e_p + Jt e_t`` (the Schur elimination
+    of the FB row of c); ``sp = p0 / r0 = d(R/r0)/d(p/p0)`` per J, ``st = 1/r0``. Returns (a_p, a_t, e_p, e_t)."""
+    if fixed_c or not cavitation:
+        # theta of a feed cell stays 1 (phi = 1 - theta); the FB row gives dtheta = phi
+        return sp, 0.0, 0.0, -st
+    if prim_c:
+        return sp, st * phia_c / phib_c, 0.0, -st / phib_c
+    return sp * phib_c / phia_c, st, sp / phia_c, 0.0
+
+
+@njit(cache=True)
 def fb_reduce(p, theta, R, J, Jt, indptr, indices, fixed, p_fix, p_cav, p0, r0, cavitation,
               A, rhs, prim_p, phi, phia, phib, use_min, E):
     """Scale, replace feed rows, apply the FB linearisation and form the reduced CSC matrix A and rhs.
@@ -396,14 +408,7 @@ def fb_reduce(p, theta, R, J, Jt, indptr, indices, fixed, p_fix, p_cav, p0, r0, 
     sp = p0 / r0   # d(R/r0)/d(p/p0) = J p0 / r0
     st = 1.0 / r0
     for c in range(n):
-        # per column: A = J a_p + Jt a_t, E = J e_p + Jt e_t (the Schur elimination of the FB row of c)
-        if fixed[c] or not cavitation:
-            # theta of a feed cell stays 1 (phi = 1 - theta); the FB row gives dtheta = phi
-            a_p, a_t, e_p, e_t = sp, 0.0, 0.0, -st
-        elif prim_p[c]:
-            a_p, a_t, e_p, e_t = sp, st * phia[c] / phib[c], 0.0, -st / phib[c]
-        else:
-            a_p, a_t, e_p, e_t = sp * phib[c] / phia[c], st, sp / phia[c], 0.0
+        a_p, a_t, e_p, e_t = schur_coefficients(fixed[c], cavitation, prim_p[c], phia[c], phib[c], sp, st)
         pc = phi[c]
         for e in range(indptr[c], indptr[c + 1]):
             r = indices[e]
@@ -477,17 +482,141 @@ def fb_residual(p, theta, R, J0, Jt0, indptr, indices, fixed, p_fix, p_cav, p0, 
         pc = phi[c]
         if pc == 0.0:
             continue
-        if fixed[c] or not cavitation:
-            e_p, e_t = 0.0, -st
-        elif prim_p[c]:
-            e_p, e_t = 0.0, -st / phib[c]
-        else:
-            e_p, e_t = sp / phia[c], 0.0
+        _a_p, _a_t, e_p, e_t = schur_coefficients(fixed[c], cavitation, prim_p[c], phia[c], phib[c], sp, st)
         for e in range(indptr[c], indptr[c + 1]):
             r = indices[e]
             if not fixed[r]:
                 rhs[r] += (J0[e] * e_p + Jt0[e] * e_t) * pc
     return merit
+
+
+@njit(cache=True)
+def fb_coefficients(prim_p, phia, phib, fixed, cavitation, p0, r0, ap, at):
+    """The reduced matrix's column coefficients a_p, a_t of every cell (:func:`schur_coefficients`) into ap, at:
+    kept with a factorisation, so that a chord step can correct for the columns whose coefficients changed."""
+    sp = p0 / r0
+    st = 1.0 / r0
+    for c in range(ap.shape[0]):
+        ap[c], at[c], _e_p, _e_t = schur_coefficients(fixed[c], cavitation, prim_p[c], phia[c], phib[c], sp, st)
+
+
+@njit(cache=True)
+def changed_columns(prim_p, phia, phib, fixed, cavitation, p0, r0, ap0, at0, rel_tol, cells, dap, dat):
+    """Cells whose column coefficients (a_p, a_t) now differ from those of the factorisation (ap0, at0) by more
+    than ``rel_tol`` of (p0/r0, 1/r0): their numbers into ``cells`` and the differences into dap, dat. Returns
+    how many, or -1 if more than ``cells`` holds. (At a converged film every cell is either full, a_t = 0, or
+    cavitated, a_p = 0: the columns change only where cells cross the cavitation boundary, a few per step.)"""
+    sp = p0 / r0
+    st = 1.0 / r0
+    k = 0
+    for c in range(prim_p.shape[0]):
+        if fixed[c] or not cavitation:
+            continue
+        a_p, a_t, _e_p, _e_t = schur_coefficients(False, True, prim_p[c], phia[c], phib[c], sp, st)
+        d_p = a_p - ap0[c]
+        d_t = a_t - at0[c]
+        if abs(d_p) > rel_tol * sp or abs(d_t) > rel_tol * st or not (np.isfinite(d_p) and np.isfinite(d_t)):
+            if k == cells.shape[0]:
+                return -1
+            cells[k] = c
+            dap[k] = d_p
+            dat[k] = d_t
+            k += 1
+    return k
+
+
+@njit(cache=True)
+def _dense_solve(M, b):
+    """Solve the small dense system M x = b in place (b := x) by Gaussian elimination with partial pivoting
+    (M overwritten). Returns False if a pivot is zero or not finite."""
+    k = b.shape[0]
+    for j in range(k):
+        piv = j
+        for i in range(j + 1, k):
+            if abs(M[i, j]) > abs(M[piv, j]):
+                piv = i
+        if not (abs(M[piv, j]) > 0.0 and np.isfinite(M[piv, j])):
+            return False
+        if piv != j:
+            for c in range(k):
+                M[j, c], M[piv, c] = M[piv, c], M[j, c]
+            b[j], b[piv] = b[piv], b[j]
+        for i in range(j + 1, k):
+            f = M[i, j] / M[j, j]
+            for c in range(j, k):
+                M[i, c] -= f * M[j, c]
+            b[i] -= f * b[j]
+    for j in range(k - 1, -1, -1):
+        acc = b[j]
+        for c in range(j + 1, k):
+            acc -= M[j, c] * b[c]
+        b[j] = acc / M[j, j]
+    return True
+
+
+@njit(cache=True)
+def low_rank_correct(y, k, cells, dap, dat, J0, Jt0, indptr, indices, fixed, Fp, Fi, Fd, Fv, perm, slot, cached,
+                     PT, count):
+    """Turn y = A0^-1 b into A1^-1 b, where A1 = A0 + U V^T differs from the factorised A0 in the k columns
+    ``cells`` (column c changes by ``J0[:, c] dap + Jt0[:, c] dat``, feed rows excepted): Sherman-Morrison-Woodbury,
+    ``A1^-1 b = y - Z (I + V^T Z)^-1 V^T y`` with ``Z = A0^-1 U`` (Hager 1989, "Updating the inverse of a matrix",
+    SIAM Review 31). Z's columns are combinations of ``P_c = A0^-1 J0[:, c]`` and ``T_c = A0^-1 Jt0[:, c]``, solved
+    once per factorisation and cell and kept in PT (cached cells, their slot per cell, ``count[0]`` of them).
+    Returns False (refactorise) if the cache would overflow or the small matrix is singular."""
+    n = y.shape[0]
+    new = 0
+    for j in range(k):
+        if slot[cells[j]] < 0:
+            new += 1
+    if count[0] + new > PT.shape[0]:
+        return False
+    if new > 0:
+        B = np.zeros((n, 2 * new))
+        m = 0
+        for j in range(k):
+            c = cells[j]
+            if slot[c] >= 0:
+                continue
+            for e in range(indptr[c], indptr[c + 1]):
+                r = indices[e]
+                if not fixed[r]:
+                    B[r, 2 * m] = J0[e]
+                    B[r, 2 * m + 1] = Jt0[e]
+            m += 1
+        _lu_solve_columns(Fp, Fi, Fd, Fv, perm, B)
+        m = 0
+        for j in range(k):
+            c = cells[j]
+            if slot[c] >= 0:
+                continue
+            sl = count[0]
+            slot[c] = sl
+            cached[sl] = c
+            for r in range(n):
+                PT[sl, 0, r] = B[r, 2 * m]
+                PT[sl, 1, r] = B[r, 2 * m + 1]
+            count[0] += 1
+            m += 1
+    Z = np.empty((k, n))
+    for j in range(k):
+        sl = slot[cells[j]]
+        for r in range(n):
+            Z[j, r] = dap[j] * PT[sl, 0, r] + dat[j] * PT[sl, 1, r]
+    M = np.empty((k, k))
+    w = np.empty(k)
+    for i in range(k):
+        ci = cells[i]
+        w[i] = y[ci]
+        for j in range(k):
+            M[i, j] = Z[j, ci]
+        M[i, i] += 1.0
+    if not _dense_solve(M, w):
+        return False
+    for j in range(k):
+        wj = w[j]
+        for r in range(n):
+            y[r] -= wj * Z[j, r]
+    return True
 
 
 @njit(cache=True)
@@ -661,16 +790,20 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
                      hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_star, lub, F,
                      nb, pos, nz, ds, dz, um, rt_old, p_amb, sealed, R, J, Jt,
                      indptr, indices, fixed, p_fix, p_cav, p0, r0, cavitation, A, rhs, prim, phi, phia, phib,
-                     use_min, E, dp, dth, info, need_jac, sfw=0.0, ud=0.0, err_tol=0.0):
+                     use_min, E, dp, dth, info, need_jac, sfw, ud, err_tol, ap0, at0, smw_tol, slot, cached, PT,
+                     count):
     """The film solver's Newton-FBNS loop in its full-step phase, in one compiled call (see solver._Film.solve).
 
     Iterates from iteration ``it`` with the fixed-pattern LU (Fp, Fi, Fd, Fv, perm) of a reduced matrix and the
-    linearisation it was made from (E0, prim0, phia0, phib0: FB elimination, choice of unknown, FB
-    derivatives). ``reuse`` False: that LU is of the current linearisation (``linearised`` True: the arrays
-    hold it). A chord iteration (``reuse``) keeps the whole linearisation frozen and evaluates only the
-    residuals (:func:`residual`, :func:`fb_residual`): the step must shrink by ``chord_rate`` against ``last``
-    or the loop returns for a refactorisation. Steps are projected full steps with the pressure trust region;
-    the step size is measured relative to max(``p_crit``, peak pressure) (Pa).
+    linearisation it was made from (J0, Jt0: mass-balance Jacobians; ap0, at0: column coefficients of
+    :func:`fb_coefficients`, empty = no low-rank correction). ``reuse`` False: that LU is of the current
+    linearisation (``linearised`` True: the arrays hold it). A chord iteration (``reuse``) keeps the mass-balance
+    Jacobians frozen and evaluates the residuals and the FB linearisation (:func:`residual`,
+    :func:`fb_residual`); the columns of cells whose FB coefficients changed by more than ``smw_tol`` are
+    corrected by :func:`low_rank_correct` (cache slot, cached, PT, count of the factorisation, reset by the
+    caller with each new LU). The step must shrink by ``chord_rate`` against ``last`` or the loop returns for a
+    refactorisation. Steps are projected full steps with the pressure trust region; the step size is measured
+    relative to max(``p_crit``, peak pressure) (Pa). ``err_tol``: the predicted-error stop (solver.ERROR_TOL).
 
     Returns, with the full linearisation (A, rhs, prim, phi, phia, phib, E, F, R) of the current (p, th) in the
     arrays (on convergence with ``need_jac`` False only the fields F and the residual R): 0 converged (the step just applied was <= tol), 1 a factorisation of A is needed, 2 non-finite
@@ -683,6 +816,11 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
     work = np.empty(n)
     have_lu = Fv.shape[0] > 0
     stepped = False     # a step of this call precedes: ``last`` is then a real step size for the contraction
+    clipped = False     # the last step was projected onto p >= p_cav, 0 <= theta <= 1 in some cell
+    grace = False       # the one non-contracting chord step after a projected one was taken
+    cells = np.empty(PT.shape[0], np.int64)
+    dap_w = np.empty(PT.shape[0])
+    dat_w = np.empty(PT.shape[0])
     if not linearised:
         if reuse and have_lu:       # the chord rhs of the previous factorisation
             if not node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_star, lub, F, sfw,
@@ -713,6 +851,16 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
         for k in range(n):
             y[k] = rhs[k]
         _lu_solve_inplace(Fp, Fi, Fd, Fv, perm, y, work)
+        if reuse and ap0.shape[0] > 0:
+            # a chord step: the columns of cells that crossed the cavitation boundary since the factorisation are
+            # corrected exactly (low rank); more of them than the cache holds call for a refactorisation
+            nchg = changed_columns(prim, phia, phib, fixed, cavitation, p0, r0, ap0, at0, smw_tol, cells, dap_w,
+                                   dat_w)
+            if nchg < 0 or (nchg > 0 and not low_rank_correct(y, nchg, cells, dap_w, dat_w, J0, Jt0, indptr,
+                                                               indices, fixed, Fp, Fi, Fd, Fv, perm, slot,
+                                                               cached, PT, count)):
+                status = 1
+                break
         recover_step(y, prim, phi, phia, phib, fixed, cavitation, p0, dp, dth)
         ldp = 0.0
         ldt = 0.0
@@ -728,8 +876,14 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
                 bad = True
         size = np.nan if bad else max(ldp / pscale, ldt)
         if reuse and not (size <= chord_rate * last):
-            status = 1                       # the chord stalls: refactorise at this point
-            break
+            # the chord stalls: refactorise at this point -- unless the step before was projected (a cell crossed
+            # the cavitation boundary, whose own move shows only in this step; measured on the benchmark orbit the
+            # chord then contracts at ~1e-3 again): once per call such a step is taken
+            if clipped and not grace and size <= chord_start:
+                grace = True
+            else:
+                status = 1
+                break
         if not np.isfinite(size):
             status = 2
             break
@@ -762,12 +916,16 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
         if ldp > step_limit:
             lam = step_limit / ldp
             chord_ok = False
+        clipped = False
         for k in range(n):
             pk = p[k] + lam * dp[k]
             tk = th[k] + lam * dth[k]
             if cavitation:
-                tk = min(max(tk, 0.0), 1.0)
-                pk = max(pk, p_cav)
+                tc = min(max(tk, 0.0), 1.0)
+                pc = max(pk, p_cav)
+                if tc != tk or pc != pk:
+                    clipped = True
+                tk, pk = tc, pc
             p[k] = pk
             th[k] = tk
         it += 1

@@ -72,6 +72,14 @@ REFINE_RATE = 0.3
 #: REFRESH_CONTRACTION (a stale factorisation: refreshing it also speeds up the next evaluations)
 REFINE_PREDICTED = 5.0
 REFRESH_CONTRACTION = 0.05
+#: chord steps (and the tangent's refinement) correct the factorisation exactly, by a low-rank update, in the
+#: columns of cells whose Fischer-Burmeister coefficients changed by more than SMW_TOL (relative) since it was
+#: made: cells that crossed the cavitation boundary. Measured on the benchmark orbit: between the trial states of
+#: one step the median is 0 such cells, the 90th percentile 2-4 and the largest 14; a changed cell the LU does not
+#: know stalled the chord (the step stopped shrinking) and cost a refactorisation. Each new cell costs two solves
+#: (about 0.1 ms at 90x24), so more than SMW_MAX_CELLS of them are left to a refactorisation (0.8 ms).
+SMW_TOL = 1e-6
+SMW_MAX_CELLS = 8
 #: sparse LU of the reduced matrix: "numba" (fixed-pattern static-pivot LU of :mod:`crankehd.ehd.linalg`, SuperLU
 #: fallback on a bad pivot) or "superlu" (SciPy's SuperLU, ordering and symbolic analysis at every factorisation)
 LINEAR_SOLVERS = ("numba", "superlu")
@@ -195,6 +203,13 @@ class _Film:
         self.uref = None
         self._feed_fix = None
         self.chord_contraction = 0.0    # of the last chord step of the last solve (0: fresh factorisation)
+        # low-rank correction of chord steps (film.low_rank_correct): per factorisation, the solves of the cells
+        # whose columns changed; reset with every new LU
+        self.smw_slot = -np.ones(n, dtype=np.int64)
+        self.smw_cached = np.zeros(SMW_MAX_CELLS, dtype=np.int64)
+        self.smw_PT = np.zeros((SMW_MAX_CELLS, 2, n))
+        self.smw_count = np.zeros(1, dtype=np.int64)
+        self._smw_owner = None
         prof = bearing.profile_array()
         if self.sealed:
             prof = prof.mean(axis=1, keepdims=True)
@@ -268,26 +283,29 @@ class _Film:
     def _newton_factor(self, ctx, p, th, it):
         """:meth:`_factor` inside the Newton loop: a singular matrix becomes a ConvergenceError with the state."""
         try:
-            return self._factor()
+            return self._factor(ctx)
         except RuntimeError as exc:  # singular
             raise ConvergenceError(f"film Jacobian singular at Newton iteration {it}: {exc}",
                                    state=self._state(ctx, p, th)) from None
 
-    def _exact_factor(self):
+    def _exact_factor(self, ctx):
         """:meth:`_factor` of the converged state's matrix for the tangent, kept as the chord of the next evaluate."""
-        lu = self._factor()
+        lu = self._factor(ctx)
         self.last_lu = lu
         self.lu_exact = True
         return lu
 
-    def _factor(self):
+    def _factor(self, ctx):
         """Factorise the reduced matrix self.A; a fixed-pattern LU also keeps the linearisation it was made from
-        (``chord``: FB elimination, choice of unknown, FB derivatives) for the frozen-Jacobian chord steps.
-        Counts every successful factorisation in ``n_factor``."""
+        (``chord``: the mass-balance Jacobians J, Jt and the column coefficients a_p, a_t of
+        :func:`film.fb_coefficients`) for the chord steps. Counts every successful factorisation in ``n_factor``."""
         if self.linear_solver == "numba":
             lu = self.lin.factorize(self.A)
             if isinstance(lu, FixedPatternLU):
-                lu.chord = (self.J.copy(), self.Jt.copy())
+                ap0, at0 = np.empty(self.n), np.empty(self.n)
+                K.fb_coefficients(self.prim, self.phia, self.phib, ctx["fixed"], ctx["cavitation"], ctx["p0"],
+                                  ctx["r0"], ap0, at0)
+                lu.chord = (self.J.copy(), self.Jt.copy(), ap0, at0)
         elif self.linear_solver == "superlu":
             M = sp.csc_matrix((self.A, self.indices, self.indptr), shape=(self.n, self.n))
             lu = spla.splu(M, permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True})
@@ -334,9 +352,10 @@ class _Film:
         it, reuse, linearised = 1, lu is not None, False
         while True:
             if lu is not None:
-                Fv, (J0, Jt0) = lu.F, lu.chord
+                Fv, (J0, Jt0, ap0, at0) = lu.F, lu.chord
+                self._smw_reset(lu)
             else:
-                Fv, J0, Jt0 = empty, empty, empty
+                Fv, J0, Jt0, ap0, at0 = empty, empty, empty, empty, empty
             status = K.full_step_newton(
                 p, th, it, full_steps, reuse, info[1], STEP_TOL, ctx["p_crit"], CHORD_START, CHORD_RATE,
                 PRESSURE_STEP_GROWTH, PRESSURE_STEP_FLOOR, linearised, sym.Fp, sym.Fi, sym.Fd, Fv, sym.perm,
@@ -347,7 +366,8 @@ class _Film:
                 self.sealed, self.R, self.J, self.Jt, self.indptr, self.indices, ctx["fixed"], ctx["p_fix"],
                 b.cavitation_pressure, ctx["p0"], ctx["r0"], ctx["cavitation"], self.A, self.rhs, self.prim,
                 self.phi, self.phia, self.phib, ctx.get("use_min", False), self.E, self.dp, self.dth, info,
-                ctx.get("need_jac", True) or self.Cd is not None, self.sfw, ctx["ud"], ERROR_TOL)
+                ctx.get("need_jac", True) or self.Cd is not None, self.sfw, ctx["ud"], ERROR_TOL, ap0, at0,
+                SMW_TOL, self.smw_slot, self.smw_cached, self.smw_PT, self.smw_count)
             linearised = True
             it = int(info[0])
             if status == 0:
@@ -369,6 +389,47 @@ class _Film:
                                  f"(min rigid gap {ctx['hr'].min():.3e} m); give Bearing.roughness > 0 for "
                                  "contact")
             return False, (it, lu, True, info[1], info[3], info[2])
+
+    def _smw_reset(self, lu):
+        """Empty the low-rank correction's cache when the factorisation it belongs to is replaced."""
+        if lu is not self._smw_owner:
+            self.smw_slot[self.smw_cached[:self.smw_count[0]]] = -1
+            self.smw_count[0] = 0
+            self._smw_owner = lu
+
+    def _low_rank_transposed(self, ctx, lu):
+        """Transposed solves with the chord factorisation LU0 of A0 corrected, as in the chord steps, in the
+        columns whose FB coefficients changed (A1 = A0 + U V^T, see :func:`film.low_rank_correct`): a function
+        X -> A1^-T X (Sherman-Morrison-Woodbury, ``A1^-T = A0^-T - Q (I + U^T Q)^-1 U^T A0^-T``, Q = A0^-T V),
+        or None when more than SMW_MAX_CELLS columns changed or the small matrix is singular."""
+        J0, Jt0, ap0, at0 = lu.chord
+        cells = np.empty(SMW_MAX_CELLS, dtype=np.int64)
+        dap, dat = np.empty(SMW_MAX_CELLS), np.empty(SMW_MAX_CELLS)
+        k = K.changed_columns(self.prim, self.phia, self.phib, ctx["fixed"], ctx["cavitation"], ctx["p0"],
+                              ctx["r0"], ap0, at0, SMW_TOL, cells, dap, dat)
+        if k < 0:
+            return None
+        if k == 0:
+            return lambda X: _lu_solve_transposed(lu, X)
+        n = self.n
+        V = np.zeros((n, k))
+        V[cells[:k], np.arange(k)] = 1.0
+        Q = _lu_solve_transposed(lu, V)
+        U = np.zeros((n, k))
+        fixed = ctx["fixed"]
+        for j, c in enumerate(cells[:k]):
+            e = slice(self.indptr[c], self.indptr[c + 1])
+            rows = self.indices[e]
+            U[rows, j] = np.where(fixed[rows], 0.0, J0[e] * dap[j] + Jt0[e] * dat[j])
+        M = np.eye(k) + U.T @ Q
+        if not np.all(np.isfinite(M)) or abs(np.linalg.det(M)) < 1e-12:
+            return None
+        Minv = np.linalg.inv(M)
+
+        def solve(X):
+            X0 = _lu_solve_transposed(lu, X)
+            return X0 - Q @ (Minv @ (U.T @ X0))
+        return solve
 
     def _solve_python(self, ctx, p, th, it0, lu, chord_ok, last, merit, edge, max_iter):
         """The Newton loop of :meth:`solve` from iteration it0 at the linearised state (p, th)."""
@@ -550,7 +611,7 @@ class _Film:
         if not self.lu_exact and self.linear_solver == "numba":
             # a fixed-pattern refactorisation of the converged state costs less than the refinement sweeps
             # (measured at 90x24 on the benchmark orbit: evaluate median 4.03 ms against 4.65 ms)
-            lu = self._exact_factor()
+            lu = self._exact_factor(ctx)
         X = _lu_solve(lu, B)
         # the factorisation may be a chord one (a slightly earlier Jacobian): refine against the exact reduced
         # matrix of the converged state so that the tangent is exact to round-off
@@ -563,7 +624,7 @@ class _Film:
                     break
                 X += _lu_solve(lu, res)
             else:   # the stale factorisation does not contract: factorise the converged state's matrix
-                lu = self._exact_factor()
+                lu = self._exact_factor(ctx)
                 X = _lu_solve(lu, B)
         DP = np.empty_like(X)
         K.tangent_recover(X, self.prim, self.phia, self.phib, ctx["fixed"], ctx["cavitation"], ctx["p0"], DP)
@@ -573,8 +634,9 @@ class _Film:
         """W with A^T W = G for the exact reduced matrix A of the converged state (self.A).
 
         With a chord (stale) factorisation the solve is refined against A -- W = W + LU^-T (G - A^T W), starting
-        from the chord factorisation's own solve LU^-T G -- until the residual is below REFINE_TOL of each column's
-        G; a refinement that does not contract falls back to factorising A. (That start leaves a residual of about
+        from the chord factorisation's own solve LU^-T G, LU^-T with the low-rank correction of the columns that
+        changed (:meth:`_low_rank_transposed`) -- until the residual is below REFINE_TOL of each column's G; a
+        refinement that does not contract falls back to factorising A. (That start leaves a residual of about
         the chord contraction, the same operator's; measured on the benchmark orbit it was 1e-2 or, after a nearly
         exact factorisation, 1e-14, where the previous evaluation's W, the earlier start, left 3e-2 to 4e1: the
         cavitation boundary and the reduced unknowns move between evaluations.)"""
@@ -582,8 +644,12 @@ class _Film:
         # a chord factorisation that contracted the Newton steps poorly is refreshed at the converged state: the
         # refinement would need many sweeps, and the next evaluations (nearby states) start from a good one
         if not self.lu_exact:
+            solve_t = None
             if self.chord_contraction <= REFRESH_CONTRACTION:
-                W = _lu_solve_transposed(lu, G)
+                solve_t = (self._low_rank_transposed(ctx, lu) if isinstance(lu, FixedPatternLU)
+                           else lambda X: _lu_solve_transposed(lu, X))
+            if solve_t is not None:
+                W = solve_t(G)
                 res = np.empty_like(G)
                 last = np.inf
                 for sweep in range(REFINE_SWEEPS):
@@ -600,12 +666,12 @@ class _Film:
                             W = None
                             break
                     last = rel
-                    W += _lu_solve_transposed(lu, res)
+                    W += solve_t(res)
                     self.n_refine += 1
                 else:
                     W = None
             if W is None:
-                lu = self._exact_factor()
+                lu = self._exact_factor(ctx)
         if W is None:
             W = _lu_solve_transposed(lu, G)
         return W

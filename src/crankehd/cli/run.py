@@ -13,11 +13,13 @@ import time
 from pathlib import Path
 
 from ..errors import InputError
+from ..mbs.model import DEFAULT_FLEXIBLE_MODES
 from ..validate import check_range
 
-DEFAULT_GRID = (36, 9)
-DEFAULT_STEP_DEG = 1.0  # halved where the films are thin (crankehd.mbs.simulate.Integrator)
-DEFAULT_CRANKSHAFT = "rigid"  # the flexible crank does not yet get through every firing (crankehd.mbs docstring)
+DEFAULT_GRID = (90, 24)  # film cells per bearing; 36x9 is too coarse axially for the edge pressures of a tilted journal
+DEFAULT_STEP_DEG = 0.5  # halved where the films are thin (crankehd.mbs.simulate.Integrator)
+DEFAULT_CRANKSHAFT = "flexible"  # the Craig-Bampton crankshaft (issue 5's model); "rigid" stays an option
+DEFAULT_MODES = DEFAULT_FLEXIBLE_MODES  # free-free elastic modes of the flexible crankshaft (+ 18 corrections)
 
 
 def register(subparsers) -> None:
@@ -34,14 +36,15 @@ def register(subparsers) -> None:
     p.add_argument("--grid", default=f"{DEFAULT_GRID[0]}x{DEFAULT_GRID[1]}",
                    help="film grid per bearing, circumferential x axial (default %(default)s)")
     p.add_argument("--step-deg", type=float, default=DEFAULT_STEP_DEG,
-                   help="crank-angle step (deg), halved where the film is thinner than 0.15 clearance")
+                   help="crank-angle step (deg), halved where a film is thinner than 4 composite roughnesses "
+                        "(where asperity contact starts)")
     p.add_argument("--bearings", choices=["ehd", "linear"], default="ehd", help=argparse_help_bearings())
     p.add_argument("--crankshaft", choices=["rigid", "flexible"], default=DEFAULT_CRANKSHAFT,
-                   help="rigid body from the TOML throw data (default) or the Craig-Bampton crankshaft of "
-                        "crankehd.fem (built once, then cached)")
+                   help="the Craig-Bampton crankshaft of crankehd.fem (default; built once, then cached) or a "
+                        "rigid body from the TOML throw data")
     p.add_argument("--modes", type=int, default=None,
-                   help="flexible crankshaft: N free-free elastic modes + 18 static corrections instead of the "
-                        "full Craig-Bampton basis (66 coordinates)")
+                   help=f"flexible crankshaft: N free-free elastic modes + 18 static corrections (default "
+                        f"{DEFAULT_MODES}); 0: the full Craig-Bampton basis (66 coordinates)")
     p.add_argument("--run-in-deg", type=float, default=90.0,
                    help="crank angle run before the first recorded cycle (journals settle into their films)")
     p.add_argument("--degrees", type=float, default=720.0,
@@ -94,9 +97,8 @@ def run(args) -> int:
     reduced = None
     if args.crankshaft == "flexible":
         from ..fem.reduced import reduced_crankshaft
-        if args.modes is not None:
-            check_range("--modes", args.modes, 1, 1000)
-        reduced = reduced_crankshaft(engine, modes=args.modes)
+        modes = DEFAULT_MODES if args.modes is None else int(check_range("--modes", args.modes, 0, 1000))
+        reduced = reduced_crankshaft(engine, modes=modes or None)
     elif args.modes is not None:
         raise InputError("--modes needs --crankshaft flexible")
     results = []

@@ -102,7 +102,7 @@ class ProgressBar:
         self.stream.flush()
 
 
-def run_cycles(engine, speed_rpm, curve, *, bearings="ehd", crankshaft="rigid", grid=(36, 9), step_deg=0.5,
+def run_cycles(engine, speed_rpm, curve, *, bearings="ehd", crankshaft="flexible", grid=(90, 24), step_deg=0.5,
                max_cycles=4, tolerance=0.01, out_dir=None, progress=False, model_path="", pressure_label="",
                tangent_every=4, thermal=False, on_cycle=None, cycle_deg=CYCLE_DEG, run_in_deg=90.0,
                viscosity=None, radial_clearance=None, reduced=None, modal_damping_ratio=None, step_control=None):
@@ -117,11 +117,12 @@ def run_cycles(engine, speed_rpm, curve, *, bearings="ehd", crankshaft="rigid", 
         Cylinder pressure (fired, motored or measured).
     bearings : "ehd" or "linear"
         Main-bearing law (EHD film, or the linear check law).
-    crankshaft : "rigid" or "flexible"
-        Rigid body from the TOML throw data, or the Craig-Bampton crankshaft of crankehd.fem (see
+    crankshaft : "flexible" (default) or "rigid"
+        The reduced crankshaft of crankehd.fem, or a rigid body from the TOML throw data (see
         :func:`crankehd.mbs.model.build_crank_train`).
     grid : (int, int)
-        Film grid (circumferential, axial) of every bearing.
+        Film grid (circumferential, axial) of every bearing; default 90x24 (36x9 is too coarse axially for the
+        edge pressures of the tilted outer journals of the flexible crank).
     step_deg : float
         Crank-angle step (deg), halved where the films are thin (see :class:`crankehd.mbs.simulate.Integrator`).
     max_cycles : int
@@ -140,8 +141,8 @@ def run_cycles(engine, speed_rpm, curve, *, bearings="ehd", crankshaft="rigid", 
         Crank angle (deg, [0, 720]) integrated before the first cycle and not recorded (the start transient).
         The model starts at -run_in_deg so that cycles begin at crank angle 0.
     reduced : ReducedCrankshaft or None
-        The flexible crankshaft's CMS model (default: ``crankehd.fem.reduced_crankshaft(engine)``, or with
-        ``modes=N`` a smaller modal basis).
+        The flexible crankshaft's CMS model (default: ``crankehd.fem.reduced_crankshaft(engine, modes=20)``,
+        38 coordinates; ``modes=None`` gives the full Craig-Bampton basis, 66).
     modal_damping_ratio : float or None
         Stiffness-proportional structural damping of the flexible crankshaft, as the damping ratio of its first
         elastic mode (None: the engine's ``[crankshaft] structural_damping_ratio``).
@@ -294,7 +295,8 @@ def friction_power_point(engine_path, speed_rpm, viscosity_Pa_s, radial_clearanc
     flat dict (see :func:`crankehd.analysis.cycle.point_responses`; ``friction_power`` in W).
 
     Uses the bundled fired curve at ``speed_rpm`` (an operating point of the engine) or the motored curve, and
-    the ``crankehd run`` defaults (film grid 36x9, 1 deg step, rigid crankshaft).
+    a rigid crankshaft on film grid 36x9 with 1 deg steps (the DoE's 13 points; ``crankehd run`` defaults to
+    the flexible crankshaft at 90x24, 0.5 deg, minutes per cycle).
     """
     from ..analysis.cycle import point_responses
     from ..config import load_engine
@@ -306,7 +308,8 @@ def friction_power_point(engine_path, speed_rpm, viscosity_Pa_s, radial_clearanc
     # other run-in angles were tried; with the EHD solver's exact tangent and the chunk retry restoring Exudyn's
     # connector state it starts at every corner of the study's design (measured, issue 5 note): one run-in.
     run_in_deg = RUN_IN_DEG
-    result, _ = run_cycles(engine, speed_rpm, curve, grid=grid, step_deg=step_deg, max_cycles=max_cycles,
+    result, _ = run_cycles(engine, speed_rpm, curve, crankshaft="rigid", grid=grid, step_deg=step_deg,
+                           max_cycles=max_cycles,
                            tolerance=tolerance, viscosity=viscosity_Pa_s, radial_clearance=radial_clearance_m,
                            model_path=str(engine_path), run_in_deg=run_in_deg)
     out = point_responses(result)

@@ -562,7 +562,7 @@ def low_rank_correct(y, k, cells, dap, dat, J0, Jt0, indptr, indices, fixed, Fp,
     ``A1^-1 b = y - Z (I + V^T Z)^-1 V^T y`` with ``Z = A0^-1 U`` (Hager 1989, "Updating the inverse of a matrix",
     SIAM Review 31). Z's columns are combinations of ``P_c = A0^-1 J0[:, c]`` and ``T_c = A0^-1 Jt0[:, c]``, solved
     once per factorisation and cell and kept in PT (cached cells, their slot per cell, ``count[0]`` of them).
-    Returns False (refactorise) if the cache would overflow or the small matrix is singular."""
+    Returns False, y unchanged, if the cache would overflow or the small matrix is singular."""
     n = y.shape[0]
     new = 0
     for j in range(k):
@@ -853,14 +853,13 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
         _lu_solve_inplace(Fp, Fi, Fd, Fv, perm, y, work)
         if reuse and ap0.shape[0] > 0:
             # a chord step: the columns of cells that crossed the cavitation boundary since the factorisation are
-            # corrected exactly (low rank); more of them than the cache holds call for a refactorisation
+            # corrected exactly (low rank); with more of them than the cache holds the step stays a plain chord
+            # one (measured: far from the solution, where many cells change, it still contracts often enough)
             nchg = changed_columns(prim, phia, phib, fixed, cavitation, p0, r0, ap0, at0, smw_tol, cells, dap_w,
                                    dat_w)
-            if nchg < 0 or (nchg > 0 and not low_rank_correct(y, nchg, cells, dap_w, dat_w, J0, Jt0, indptr,
-                                                               indices, fixed, Fp, Fi, Fd, Fv, perm, slot,
-                                                               cached, PT, count)):
-                status = 1
-                break
+            if nchg > 0:
+                low_rank_correct(y, nchg, cells, dap_w, dat_w, J0, Jt0, indptr, indices, fixed, Fp, Fi, Fd, Fv,
+                                 perm, slot, cached, PT, count)
         recover_step(y, prim, phi, phia, phib, fixed, cavitation, p0, dp, dth)
         ldp = 0.0
         ldt = 0.0

@@ -189,3 +189,18 @@ def test_integrator_rejects_bad_solver_settings(engine):
     model = build_crank_train(engine, curve_for(engine, 1600.0), 1600.0)
     with pytest.raises(InputError, match="newton_abs_tolerance"):
         Integrator(model, _ehd(engine), newton_abs_tolerance=-1.0)
+
+
+def test_pressure_map_is_the_peak_state(fired_run):
+    """The kept film pressure map of each bearing (solved when asked for, from the film history kept at its
+    highest peak) reproduces that step's film: its largest cell pressure is the recorded peak film pressure,
+    the largest over the firing window (the run-in before it has lower pressures). Measured: 2e-12 relative."""
+    _, _, _, law, samples = fired_run
+    peaks = np.max([[e.max_pressure for e in s.evaluations] for s in samples], axis=0)
+    maps = law.maps
+    assert sorted(maps) == [1, 2, 3, 4, 5]
+    for b, (t, p, theta, z, peak) in maps.items():
+        assert p.size == GRID[0] * GRID[1]
+        assert peak == pytest.approx(peaks[b - 1], rel=1e-6)
+        assert p.max() == pytest.approx(peak, rel=1e-6)
+        assert any(s.t == t for s in samples)

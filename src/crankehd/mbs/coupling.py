@@ -418,23 +418,48 @@ class EHDBearings(_BearingLaw):
 
     def reset_maps(self):
         """Forget the kept pressure maps (start of a cycle)."""
-        self.maps = {}
+        self._maps = {}
+        self._map_peaks = {}
+        self._map_pending = {}
+
+    @property
+    def maps(self):
+        """``{bearing: [t, p, cell angles, cell z, peak pressure]}``: the film pressure map (Pa, per cell) of each
+        bearing at its highest peak film pressure since :meth:`reset_maps`.
+
+        :meth:`commit` only keeps the state of a new peak (the film history and the arguments of the step); the
+        map is solved here, when asked for (once per bearing and cycle instead of at every new peak: 100-300
+        extra film solves per cycle, measured on the flexible crank). The solver's own history is put back
+        afterwards."""
+        for b, (t, args, state) in sorted(self._map_pending.items()):
+            s = self.solvers[b - 1]
+            live = s.history()
+            s.restore(state)
+            try:
+                full = s.evaluate(*args, tangent=False, fields=True)
+            finally:
+                s.restore(live)
+            bearing = s.bearing
+            self._maps[b] = [t, full.fields["p"].copy(), bearing.cell_angles(), bearing.cell_z(),
+                             full.max_pressure]
+        self._map_pending.clear()
+        return self._maps
 
     def commit(self, t):
         """Accept the last evaluated film states (call after every accepted step).
 
-        Where a bearing's peak film pressure is the highest since :meth:`reset_maps`, the same state is solved
-        once more with the fields (warm-started, the same solution) and its pressure map is kept.
+        Where a bearing's peak film pressure is the highest since :meth:`reset_maps`, the state of the film
+        before its commit and the step's arguments are kept: :attr:`maps` solves that state again with the
+        fields (warm-started, the same solution) when the map is asked for.
         """
         for i, s in enumerate(self.solvers):
             res = self.results[i]
             if res is not None and self.max_friction_coefficient is not None:
                 check_friction_torque(f"MB{i + 1} at t = {t:.6g} s", s.bearing, res, self.max_friction_coefficient)
-            best = self.maps.get(i + 1)
-            if res is not None and (best is None or res.max_pressure > best[4]):
-                full = s.evaluate(*self.last_args[i], tangent=False, fields=True)
-                b = s.bearing
-                self.maps[i + 1] = [t, full.fields["p"].copy(), b.cell_angles(), b.cell_z(), full.max_pressure]
+            best = self._map_peaks.get(i + 1)
+            if res is not None and (best is None or res.max_pressure > best):
+                self._map_peaks[i + 1] = res.max_pressure
+                self._map_pending[i + 1] = (t, self.last_args[i], s.history())
             s.commit()
         self.t_commit = t
         self.steps += 1

@@ -67,7 +67,8 @@ def engine_bearings(engine, *, viscosity=None, radial_clearance=None, grid=None,
     grid : (int, int), optional
         (circumferential, axial) cells of every bearing; default the solver's default grid.
     edge_relief_depth : float, optional
-        Overrides the shells' edge relief depth (m), [0, c/2] (0: cylindrical bores), for sensitivity studies.
+        Overrides the shells' edge relief depth (m), [0, c/2] (0: cylindrical bores), for sensitivity studies;
+        its run-out length is the TOML's, or a quarter of the narrowest width when the TOML has none.
 
     Returns
     -------

@@ -189,3 +189,23 @@ def test_mixed_lubrication_static_pivots_accurate(monkeypatch):
     assert film.lin.min_pivot_ratio < 1e-3    # this test does reach small static pivots
     worst = max(rel_err(real(v).solve(r), superlu_solve(v, film.indices, film.indptr, r)) for v, r in accepted)
     assert worst < 1e-10
+
+
+@pytest.mark.parametrize("m", [4, 3])
+def test_transposed_residual_and_solve_match_scipy(m):
+    """transposed_residual (G - A^T W, largest column-relative residual; the 4-column kernel of the tangent's
+    adjoint and the general one) and solve_transposed against SciPy on the 90x24 pattern."""
+    indptr, indices, _, _ = K.build_pattern(90, 24, False)
+    rng = np.random.default_rng(m)
+    vals, _ = dominant_values(indptr, indices, rng)
+    n = indptr.shape[0] - 1
+    A = sp.csc_matrix((vals, indices, indptr), shape=(n, n))
+    W, G = rng.normal(size=(n, m)), rng.normal(size=(n, m))
+    out = np.empty((n, m))
+    rel = LA.transposed_residual(indptr, indices, vals, W, G, out)
+    ref = G - A.T @ W
+    assert np.abs(out - ref).max() <= 1e-13 * np.abs(ref).max()
+    assert rel == pytest.approx(max(np.abs(ref[:, k]).max() / np.abs(G[:, k]).max() for k in range(m)), rel=1e-14)
+    lu = LA.FixedPatternSolver(90, 24, False, indptr, indices).factorize(vals)
+    X = lu.solve_transposed(G)
+    assert rel_err(X, spla.spsolve(A.T.tocsc(), G)) < 1e-10

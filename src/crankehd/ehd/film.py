@@ -239,100 +239,101 @@ def assemble(p, theta, F, dbase, mode_p, nb, pos, nz, ds, dz, um, inv_dt, rt_old
     cfa = ds / dz
     edge = 0.0
     dsf = F_SF_DP if dbase == D_P else F_SF_DHR
-    for k in range(n):
-        j = k % nz
-        gP = F[F_G, k]
-        dgP = F[dbase + 1, k]
-        # ---- east face (k -> q) ----
-        q = nb[k, 2]
-        gQ = F[F_G, q]
-        dgQ = F[dbase + 1, q]
-        gf = 0.5 * (gP + gQ)
-        dpq = p[q] - p[k]
-        flux = -gf * dpq * cfc
-        dfP = -0.5 * dgP * dpq * cfc
-        dfQ = -0.5 * dgQ * dpq * cfc
-        if mode_p:
-            dfP += gf * cfc
-            dfQ -= gf * cfc
-        hf = 0.5 * (F[F_HT, k] + F[F_HT, q])
-        if ud != 0.0:     # shear flow sigma phi_s at the face (the caller passes ud = 0 for equal roughness)
-            sf = 0.5 * (F[F_SF, k] + F[F_SF, q])
-            up = k if um * hf + ud * sf >= 0.0 else q
-        else:
-            sf = 0.0
-            up = k if um >= 0.0 else q
-        rt = F[F_RHO, up] * theta[up]
-        flux += um * dz * hf * rt
-        dfP += um * dz * 0.5 * F[dbase, k] * rt
-        dfQ += um * dz * 0.5 * F[dbase, q] * rt
-        drt = um * dz * hf * F[dbase + 2, up] * theta[up]
-        dth = um * dz * hf * F[F_RHO, up]
-        if ud != 0.0:
-            flux += ud * dz * sf * rt
-            dfP += ud * dz * 0.5 * F[dsf, k] * rt
-            dfQ += ud * dz * 0.5 * F[dsf, q] * rt
-            drt += ud * dz * sf * F[dbase + 2, up] * theta[up]
-            dth += ud * dz * sf * F[F_RHO, up]
-        if up == k:
-            dfP += drt
-        else:
-            dfQ += drt
-        R[k] += flux
-        R[q] -= flux
-        J[pos[k, 0]] += dfP
-        J[pos[k, 2]] += dfQ
-        J[pos[q, 1]] -= dfP
-        J[pos[q, 0]] -= dfQ
-        if mode_p:
-            if up == k:
-                Jt[pos[k, 0]] += dth
-                Jt[pos[q, 1]] -= dth
+    for i in range(n // nz):
+        for j in range(nz):
+            k = i * nz + j
+            gP = F[F_G, k]
+            dgP = F[dbase + 1, k]
+            # ---- east face (k -> q) ----
+            q = nb[k, 2]
+            gQ = F[F_G, q]
+            dgQ = F[dbase + 1, q]
+            gf = 0.5 * (gP + gQ)
+            dpq = p[q] - p[k]
+            flux = -gf * dpq * cfc
+            dfP = -0.5 * dgP * dpq * cfc
+            dfQ = -0.5 * dgQ * dpq * cfc
+            if mode_p:
+                dfP += gf * cfc
+                dfQ -= gf * cfc
+            hf = 0.5 * (F[F_HT, k] + F[F_HT, q])
+            if ud != 0.0:     # shear flow sigma phi_s at the face (the caller passes ud = 0 for equal roughness)
+                sf = 0.5 * (F[F_SF, k] + F[F_SF, q])
+                up = k if um * hf + ud * sf >= 0.0 else q
             else:
-                Jt[pos[k, 2]] += dth
-                Jt[pos[q, 0]] -= dth
-        if not sealed:
-            # ---- north face (k -> k+1) ----
-            if j < nz - 1:
-                q = k + 1
-                gQ = F[F_G, q]
-                dgQ = F[dbase + 1, q]
-                gf = 0.5 * (gP + gQ)
-                dpq = p[q] - p[k]
-                flux = -gf * dpq * cfa
-                dfP = -0.5 * dgP * dpq * cfa
-                dfQ = -0.5 * dgQ * dpq * cfa
-                if mode_p:
-                    dfP += gf * cfa
-                    dfQ -= gf * cfa
-                R[k] += flux
-                R[q] -= flux
-                J[pos[k, 0]] += dfP
-                J[pos[k, 4]] += dfQ
-                J[pos[q, 3]] -= dfP
-                J[pos[q, 0]] -= dfQ
-            # ---- edges at ambient pressure (half-cell distance) ----
-            if j == 0 or j == nz - 1:
-                nfaces = 2.0 if nz == 1 else 1.0
-                dpe = p[k] - p_amb
-                flux = nfaces * gP * dpe * 2.0 * cfa
-                dfl = nfaces * dgP * dpe * 2.0 * cfa
-                if mode_p:
-                    dfl += nfaces * gP * 2.0 * cfa
-                R[k] += flux
-                J[pos[k, 0]] += dfl
-                edge += flux
-        # ---- accumulation ----
-        th = theta[k]
-        rho = F[F_RHO, k]
-        rtk = rho * th
-        hT = F[F_HT, k]
-        R[k] += area * (rtk * F[F_HD, k] + hT * (rtk - rt_old[k]) * inv_dt)
-        J[pos[k, 0]] += area * (F[dbase + 2, k] * th * F[F_HD, k] + rtk * F[dbase + 3, k]
-                                + F[dbase, k] * (rtk - rt_old[k]) * inv_dt
-                                + hT * F[dbase + 2, k] * th * inv_dt)
-        if mode_p:
-            Jt[pos[k, 0]] += area * (rho * F[F_HD, k] + hT * rho * inv_dt)
+                sf = 0.0
+                up = k if um >= 0.0 else q
+            rt = F[F_RHO, up] * theta[up]
+            flux += um * dz * hf * rt
+            dfP += um * dz * 0.5 * F[dbase, k] * rt
+            dfQ += um * dz * 0.5 * F[dbase, q] * rt
+            drt = um * dz * hf * F[dbase + 2, up] * theta[up]
+            dth = um * dz * hf * F[F_RHO, up]
+            if ud != 0.0:
+                flux += ud * dz * sf * rt
+                dfP += ud * dz * 0.5 * F[dsf, k] * rt
+                dfQ += ud * dz * 0.5 * F[dsf, q] * rt
+                drt += ud * dz * sf * F[dbase + 2, up] * theta[up]
+                dth += ud * dz * sf * F[F_RHO, up]
+            if up == k:
+                dfP += drt
+            else:
+                dfQ += drt
+            R[k] += flux
+            R[q] -= flux
+            J[pos[k, 0]] += dfP
+            J[pos[k, 2]] += dfQ
+            J[pos[q, 1]] -= dfP
+            J[pos[q, 0]] -= dfQ
+            if mode_p:
+                if up == k:
+                    Jt[pos[k, 0]] += dth
+                    Jt[pos[q, 1]] -= dth
+                else:
+                    Jt[pos[k, 2]] += dth
+                    Jt[pos[q, 0]] -= dth
+            if not sealed:
+                # ---- north face (k -> k+1) ----
+                if j < nz - 1:
+                    q = k + 1
+                    gQ = F[F_G, q]
+                    dgQ = F[dbase + 1, q]
+                    gf = 0.5 * (gP + gQ)
+                    dpq = p[q] - p[k]
+                    flux = -gf * dpq * cfa
+                    dfP = -0.5 * dgP * dpq * cfa
+                    dfQ = -0.5 * dgQ * dpq * cfa
+                    if mode_p:
+                        dfP += gf * cfa
+                        dfQ -= gf * cfa
+                    R[k] += flux
+                    R[q] -= flux
+                    J[pos[k, 0]] += dfP
+                    J[pos[k, 4]] += dfQ
+                    J[pos[q, 3]] -= dfP
+                    J[pos[q, 0]] -= dfQ
+                # ---- edges at ambient pressure (half-cell distance) ----
+                if j == 0 or j == nz - 1:
+                    nfaces = 2.0 if nz == 1 else 1.0
+                    dpe = p[k] - p_amb
+                    flux = nfaces * gP * dpe * 2.0 * cfa
+                    dfl = nfaces * dgP * dpe * 2.0 * cfa
+                    if mode_p:
+                        dfl += nfaces * gP * 2.0 * cfa
+                    R[k] += flux
+                    J[pos[k, 0]] += dfl
+                    edge += flux
+            # ---- accumulation ----
+            th = theta[k]
+            rho = F[F_RHO, k]
+            rtk = rho * th
+            hT = F[F_HT, k]
+            R[k] += area * (rtk * F[F_HD, k] + hT * (rtk - rt_old[k]) * inv_dt)
+            J[pos[k, 0]] += area * (F[dbase + 2, k] * th * F[F_HD, k] + rtk * F[dbase + 3, k]
+                                    + F[dbase, k] * (rtk - rt_old[k]) * inv_dt
+                                    + hT * F[dbase + 2, k] * th * inv_dt)
+            if mode_p:
+                Jt[pos[k, 0]] += area * (rho * F[F_HD, k] + hT * rho * inv_dt)
     return edge
 
 
@@ -702,67 +703,71 @@ def post_process(p, theta, F, nz, nt, ds, dz, radius, angle, zc, uj, us, sigma, 
     imin = 0
     pmax = -1e300
     pbmax = 0.0
-    for k in range(n):
-        i = k // nz
-        j = k % nz
-        a = angle[i]
-        z = zc[j]
-        sa = math.sin(a)
-        ca = math.cos(a)
-        pk = p[k]
-        pb = F[F_PB, k]
-        ptot = pk + pb
-        fx = ptot * sa * area
-        fy = -ptot * ca * area
-        out[0] += fx
-        out[1] += fy
-        out[2] += -z * fy
-        out[3] += z * fx
-        out[14] += pk * sa * area
-        out[15] += -pk * ca * area
-        out[16] += pb * sa * area
-        out[17] += -pb * ca * area
-        out[13] += pb * area
-        h = F[F_H, k]
-        if h < hmin:
-            hmin = h
-            imin = k
-        if pk > pmax:
-            pmax = pk
-        if pb > pbmax:
-            pbmax = pb
-        # pressure gradient (central, periodic)
-        kw = ((i - 1 + nt) % nt) * nz + j
-        ke = ((i + 1) % nt) * nz + j
-        dpds = (p[ke] - p[kw]) / (2.0 * ds)
-        eta = F[F_ETA, k]
-        if sigma > 0.0:
-            Hs = max(h / sigma, 1e-3)
-            phf, _a, phfs, _b, phfp, _c = shear_stress_factors(Hs)
-            hh = max(h, 1e-3 * sigma)
-        else:
-            phf, phfs, phfp = 1.0, 0.0, 1.0
-            hh = h
-        th = theta[k]
-        cu = eta * du / hh
-        couette_j = cu * (phf - sfw * phfs)
-        couette_s = cu * (phf + sfw * phfs)
-        pois = phfp * 0.5 * hh * dpds
-        # on the journal (traction -eta du/dy at y = h), on the shell (+eta du/dy at y = 0)
-        tau_j = -th * couette_j - pois
-        tau_s = th * couette_s - pois
-        sgn = 1.0 if du > 0.0 else (-1.0 if du < 0.0 else 0.0)
-        tau_ff = eta * abs(du) / hh + 0.5 * hh * dpds * sgn
-        if tau_l0 > 0.0:
-            tau_lim = tau_l0 + gamma_l * max(pk, 0.0)
-            tau_j = limited_shear(tau_j, th * tau_lim, n_l)
-            tau_s = limited_shear(tau_s, th * tau_lim, n_l)
-            tau_ff = limited_shear(tau_ff, tau_lim, n_l)
-        out[4] += radius * tau_j * area
-        out[6] += radius * tau_s * area
-        out[5] += -radius * mu_b * pb * sgn * area
-        out[7] += radius * mu_b * pb * sgn * area
-        out[8] += radius * tau_ff * area
+    sin_a = np.empty(nt)     # per angle, not per cell (the sines and cosines were half of this loop's time)
+    cos_a = np.empty(nt)
+    for i in range(nt):
+        sin_a[i] = math.sin(angle[i])
+        cos_a[i] = math.cos(angle[i])
+    for i in range(nt):
+        for j in range(nz):
+            k = i * nz + j
+            z = zc[j]
+            sa = sin_a[i]
+            ca = cos_a[i]
+            pk = p[k]
+            pb = F[F_PB, k]
+            ptot = pk + pb
+            fx = ptot * sa * area
+            fy = -ptot * ca * area
+            out[0] += fx
+            out[1] += fy
+            out[2] += -z * fy
+            out[3] += z * fx
+            out[14] += pk * sa * area
+            out[15] += -pk * ca * area
+            out[16] += pb * sa * area
+            out[17] += -pb * ca * area
+            out[13] += pb * area
+            h = F[F_H, k]
+            if h < hmin:
+                hmin = h
+                imin = k
+            if pk > pmax:
+                pmax = pk
+            if pb > pbmax:
+                pbmax = pb
+            # pressure gradient (central, periodic)
+            kw = ((i - 1 + nt) % nt) * nz + j
+            ke = ((i + 1) % nt) * nz + j
+            dpds = (p[ke] - p[kw]) / (2.0 * ds)
+            eta = F[F_ETA, k]
+            if sigma > 0.0:
+                Hs = max(h / sigma, 1e-3)
+                phf, _a, phfs, _b, phfp, _c = shear_stress_factors(Hs)
+                hh = max(h, 1e-3 * sigma)
+            else:
+                phf, phfs, phfp = 1.0, 0.0, 1.0
+                hh = h
+            th = theta[k]
+            cu = eta * du / hh
+            couette_j = cu * (phf - sfw * phfs)
+            couette_s = cu * (phf + sfw * phfs)
+            pois = phfp * 0.5 * hh * dpds
+            # on the journal (traction -eta du/dy at y = h), on the shell (+eta du/dy at y = 0)
+            tau_j = -th * couette_j - pois
+            tau_s = th * couette_s - pois
+            sgn = 1.0 if du > 0.0 else (-1.0 if du < 0.0 else 0.0)
+            tau_ff = eta * abs(du) / hh + 0.5 * hh * dpds * sgn
+            if tau_l0 > 0.0:
+                tau_lim = tau_l0 + gamma_l * max(pk, 0.0)
+                tau_j = limited_shear(tau_j, th * tau_lim, n_l)
+                tau_s = limited_shear(tau_s, th * tau_lim, n_l)
+                tau_ff = limited_shear(tau_ff, tau_lim, n_l)
+            out[4] += radius * tau_j * area
+            out[6] += radius * tau_s * area
+            out[5] += -radius * mu_b * pb * sgn * area
+            out[7] += radius * mu_b * pb * sgn * area
+            out[8] += radius * tau_ff * area
     out[9] = hmin
     out[10] = imin
     out[11] = pmax

@@ -461,10 +461,39 @@ def _lu_solve_columns_transposed(Fp, Fi, Fd, F, perm, B):
 
 
 @njit(cache=True)
+def _transposed_residual4(indptr, indices, vals, W, G, out):
+    """:func:`transposed_residual` for exactly 4 columns (the tangent's adjoint), accumulators in registers."""
+    n = W.shape[0]
+    g0 = g1 = g2 = g3 = 0.0
+    r0 = r1 = r2 = r3 = 0.0
+    for c in range(n):
+        a0, a1, a2, a3 = G[c, 0], G[c, 1], G[c, 2], G[c, 3]
+        g0, g1, g2, g3 = max(g0, abs(a0)), max(g1, abs(a1)), max(g2, abs(a2)), max(g3, abs(a3))
+        for e in range(indptr[c], indptr[c + 1]):
+            r = indices[e]
+            v = vals[e]
+            a0 -= v * W[r, 0]
+            a1 -= v * W[r, 1]
+            a2 -= v * W[r, 2]
+            a3 -= v * W[r, 3]
+        out[c, 0], out[c, 1], out[c, 2], out[c, 3] = a0, a1, a2, a3
+        r0, r1, r2, r3 = max(r0, abs(a0)), max(r1, abs(a1)), max(r2, abs(a2)), max(r3, abs(a3))
+    worst = 0.0
+    for rmax, gmax in ((r0, g0), (r1, g1), (r2, g2), (r3, g3)):
+        if rmax > 0.0:
+            rel = rmax / gmax if gmax > 0.0 else np.inf
+            if rel > worst:
+                worst = rel
+    return worst
+
+
+@njit(cache=True)
 def transposed_residual(indptr, indices, vals, W, G, out):
     """out := G - A^T W for the CSC matrix (indptr, indices, vals) and C-ordered (n, m) W, G; returns the
     largest |out| relative to the largest |G| of its column (max over columns)."""
     n, m = W.shape
+    if m == 4:
+        return _transposed_residual4(indptr, indices, vals, W, G, out)
     worst = 0.0
     for c in range(n):
         for k in range(m):

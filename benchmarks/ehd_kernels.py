@@ -1,11 +1,17 @@
-"""Cost of the EHD physics kernels per grid node, as the film solver calls them inside Numba loops.
+"""Cost of the EHD kernels: the physics kernels per grid node, and the film solver's compiled kernels at 90x24.
 
 Run: /work/main/.venv/bin/python benchmarks/ehd_kernels.py
-Prints the time per call (ns) of each kernel over a 90 x 24 grid (2160 nodes, the solver's dynamic grid), the
-median of 200 sweeps after compilation, and its ratio to a reference loop that evaluates one math.exp per node.
+1. the time per call (ns) of each physics kernel over a 90 x 24 grid (2160 nodes, the solver's dynamic grid), the
+   median of 200 sweeps after compilation, and its ratio to a reference loop that evaluates one math.exp per node;
+2. the film solver's kernels, each alone (us, the fastest of 200 calls: the least disturbed by other processes
+   on a shared machine), on a real state of the benchmark orbit of benchmarks/ehd_solver.py (90x24 grooved
+   bearing, step 50 of 100, eccentricity 0.95): node fields (full and the chord iterations' lean ones),
+   assembly, FB reduction, chord residual, one numeric LU factorisation, one triangular solve, one 4-column
+   transposed solve, the transposed residual, post-processing; with the factor's size and multiply-adds.
 """
 
 import math
+import os
 import time
 
 import numpy as np
@@ -67,6 +73,92 @@ def _median_ns(fn, *args):
     return float(np.median(times)) / N_NODES
 
 
+def _best_us(fn, reps=200):
+    fn()
+    best = np.inf
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return 1e6 * best
+
+
+def solver_kernels():
+    """Time the film solver's compiled kernels on step 50 of the benchmark orbit (see the module docstring)."""
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from ehd_solver import OMEGA, orbit_state, D, L, C
+    from crankehd.ehd import Bearing, FilmSolver, Groove
+    from crankehd.ehd import film as K
+    from crankehd.ehd import linalg as LA
+
+    b = Bearing(diameter=D, width=L, radial_clearance=C, grid=(90, 24), grooves=(Groove(270, 90, 0.004),),
+                supply_pressure=0.5e6)
+    s = FilmSolver(b, Lubricant(viscosity=9.6e-3, density=850.0))
+    for k in range(51):
+        x, y, vx, vy, dt, eps = orbit_state(k, 100)
+        s.evaluate(x, y, vx, vy, 1600 * 2 * math.pi / 60, dt=dt if k else None)
+        s.commit()
+    f = s._film
+    ctx = f.context(np.array([x, y, 0.0, 0.0]), np.array([vx, vy, 0.0, 0.0]), OMEGA, 0.0, 1.0 / dt, s._rt_old,
+                    s._u_old)
+    p, th = s._p.copy(), s._th.copy()
+    fields = (p, ctx["hr"], ctx["hr_dot"], ctx["u_old"], ctx["inv_dt"], ctx["winkler"], b.roughness,
+              b.roughness_gamma, b.asperity_k, b.composite_modulus, f.lub_params, f.F, f.sfw)
+    flow = (f.nz, f.ds, f.dz, ctx["um"], ctx["inv_dt"], ctx["rt_old"], b.ambient_pressure, f.sealed)
+    fb = (f.indptr, f.indices, ctx["fixed"], ctx["p_fix"], b.cavitation_pressure, ctx["p0"], ctx["r0"], True)
+    sym = f.lin.sym
+    Fv, xw, tmp = np.empty(sym.nnz_factor), np.zeros(f.n), np.zeros(f.n)
+    K.node_fields(*fields)
+    K.assemble(p, th, f.F, K.D_P, True, f.nb, f.pos, *flow, f.R, f.J, f.Jt, ctx["ud"])
+    K.fb_reduce(p, th, f.R, f.J, f.Jt, *fb, f.A, f.rhs, f.prim, f.phi, f.phia, f.phib, False, f.E)
+    LA._numeric_lu(sym.Fp, sym.Fi, sym.Fd, sym.sn_end, sym.amap, f.A, LA.PIVOT_TOL, Fv, xw, tmp)
+    y, work = f.rhs.copy(), np.empty(f.n)
+    G = np.random.default_rng(0).normal(size=(f.n, 4))
+    B, out = G.copy(), np.empty_like(G)
+
+    def solve():
+        y[:] = f.rhs
+        LA._lu_solve_inplace(sym.Fp, sym.Fi, sym.Fd, Fv, sym.perm, y, work)
+
+    def solve_t4():
+        B[:] = G
+        LA._lu_solve_columns_transposed(sym.Fp, sym.Fi, sym.Fd, Fv, sym.perm, B)
+
+    uj = f.radius * OMEGA
+    rows = [
+        ("node_fields (full)", lambda: K.node_fields(*fields)),
+        ("node_fields (lean, chord)", lambda: K.node_fields(*fields, False)),
+        ("assemble (residual + Jacobians)", lambda: K.assemble(p, th, f.F, K.D_P, True, f.nb, f.pos, *flow, f.R,
+                                                               f.J, f.Jt, ctx["ud"])),
+        ("fb_reduce (reduced matrix)", lambda: K.fb_reduce(p, th, f.R, f.J, f.Jt, *fb, f.A, f.rhs, f.prim, f.phi,
+                                                            f.phia, f.phib, False, f.E)),
+        ("residual (chord)", lambda: K.residual(p, th, f.F, f.nb, *flow, f.R, ctx["ud"])),
+        ("fb_residual (chord)", lambda: K.fb_residual(p, th, f.R, f.J, f.Jt, *fb, f.rhs, f.prim, f.phi, f.phia,
+                                                       f.phib, False)),
+        ("numeric LU factorisation", lambda: LA._numeric_lu(sym.Fp, sym.Fi, sym.Fd, sym.sn_end, sym.amap, f.A,
+                                                            LA.PIVOT_TOL, Fv, xw, tmp)),
+        ("triangular solve (1 column)", solve),
+        ("transposed solve (4 columns)", solve_t4),
+        ("transposed residual (4 columns)", lambda: LA.transposed_residual(f.indptr, f.indices, f.A, G, G, out)),
+        ("post_process", lambda: K.post_process(p, th, f.F, f.nz, f.nt, f.ds, f.dz, f.radius, f.angle, f.zc, uj,
+                                                0.0, b.roughness, b.boundary_friction, ctx["fixed"],
+                                                b.cavitation_pressure, f.sfw, f.tau_l0, f.gamma_l, f.n_l)),
+    ]
+    print(f"film solver kernels at 90x24 (orbit step 50, eps {eps:.3f}), fastest of 200 calls:")
+    best = {}
+    for name, fn in rows:
+        best[name] = _best_us(fn)
+        print(f"  {name:40s} {best[name]:8.1f} us")
+    chord = sum(best[k] for k in ("node_fields (lean, chord)", "residual (chord)", "fb_residual (chord)",
+                                  "triangular solve (1 column)"))
+    print(f"  factor entries {sym.nnz_factor} (L+U), numeric LU multiply-adds {sym.flops} "
+          f"({sym.flops / (1e3 * best['numeric LU factorisation']):.2f} per ns), matrix entries "
+          f"{f.indices.shape[0]}; one chord iteration (lean fields + residuals + solve) {chord:.0f} us, one "
+          f"factorisation = {best['numeric LU factorisation'] / chord:.1f} chord iterations")
+
+
 def main():
     rng = np.random.default_rng(1)
     H = rng.uniform(-1.0, 8.0, N_NODES)           # h / sigma across contact onset
@@ -86,6 +178,8 @@ def main():
     print(f"{N_NODES} nodes, median of {SWEEPS} sweeps")
     for name, ns in rows:
         print(f"  {name:45s} {ns:8.1f} ns/node   {ns / ref:6.1f} x exp()")
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    solver_kernels()
 
 
 if __name__ == "__main__":

@@ -78,7 +78,7 @@ def orbit(oil, steps, tangent=True):
     x, y, vx, vy, dt, _ = orbit_state(0, steps)
     s.evaluate(x, y, vx, vy, OMEGA)
     s.commit()
-    times, cpu, facts, iters, sweeps = [], [], [], [], []
+    times, cpu, facts, iters, sweeps, trials = [], [], [], [], [], []
     eps_max = 0.0
     rng = np.random.default_rng(0)
     for k in range(1, steps + 1):
@@ -96,6 +96,7 @@ def orbit(oil, steps, tangent=True):
             facts.append(s._film.n_factor - f0)
             sweeps.append(s._film.n_refine - r0)
             iters.append(r.iterations)
+            trials.append(trial)
         s.commit()
     # one LU factor + solve of the same reduced matrix and pattern, SuperLU and the fixed-pattern Numba LU
     f = s._film
@@ -117,6 +118,11 @@ def orbit(oil, steps, tangent=True):
           f"CPU-time median {1e3 * statistics.median(cpu):.2f}); per evaluate: factorisations {np.mean(facts):.2f} "
           f"(none in {100 * np.mean(np.asarray(facts) == 0):.0f} %), Newton iterations {np.mean(iters):.2f}, "
           f"tangent refinement sweeps {np.mean(sweeps):.2f}")
+    t_arr, tr_arr = np.asarray(times), np.asarray(trials)
+    print(f"  mean {1e3 * t_arr.mean():.2f} ms; median by trial (0 = first after a commit): "
+          + ", ".join(f"{i}: {1e3 * np.median(t_arr[tr_arr == i]):.2f} ms" for i in range(3))
+          + f"; median of the evaluates without a factorisation {1e3 * np.median(t_arr[np.asarray(facts) == 0]):.2f}"
+          " ms")
     if f.linear_solver == "numba":
         print(f"  SuperLU fallbacks {f.lin.n_fallback} of {f.lin.n_factor} Numba factorisations; smallest static "
               f"pivot / column max {f.lin.min_pivot_ratio:.3g} (fallback below {f.lin.pivot_tol:g})")

@@ -139,10 +139,14 @@ def main():
               f"{cpu * scale / 60.0:.2f} CPU)")
     print(f"  shares: EHD solver {ehd / wall:.1%}, Exudyn {exudyn / wall:.1%}, glue {glue / wall:.1%}, "
           f"recording/other {other / wall:.1%}")
+    # Exudyn's "python" timer holds every user function: the coupling (EHD + glue) and the rest (recording and
+    # film commit in the post-step function, gas loads, drive law), which is inside the "Exudyn" share above
+    user = max(tm["python"] - (ehd + glue) / steps * 1e3, 0.0)
     print(f"  per step: EHD {ehd / steps * 1e3:.1f} ms ({ehd / max(law.calls - c0, 1) * 1e3:.2f} ms per film "
-          f"solve), Exudyn {exudyn / steps * 1e3:.1f} ms (its timers: Jacobian {tm['jacobianODE2']:.1f}, "
-          f"factorisation {tm['factorization']:.1f}, residual {tm['ODE2RHS']:.1f}, Python user functions incl. "
-          f"the coupling {tm['python']:.1f}), glue {glue / steps * 1e3:.1f} ms")
+          f"solve), Exudyn {exudyn / steps * 1e3:.1f} ms (of it by Exudyn's timers: Jacobian "
+          f"{tm['jacobianODE2']:.1f}, factorisation {tm['factorization']:.1f}, residuals {tm['ODE2RHS']:.1f}, "
+          f"mass matrix {tm['massMatrix']:.1f}, Python recording/commit/loads {user:.1f}), glue "
+          f"{glue / steps * 1e3:.1f} ms")
     print(f"  peak memory (RSS) {mem:.0f} MB   (target < 2048 MB)")
     print(f"  chunks repeated with a smaller step: {integ.chunks_repeated}")
     print(f"  machine load (uptime 1/5/15 min): before {load0}, after {uptime()}  (2 cores, shared)")

@@ -172,7 +172,11 @@ class EHDBearings(_BearingLaw):
     tangent_every : int
         Recompute the film tangent (the connector's stiffness/damping, used only by the Jacobian) every this
         many accepted steps, and always when the previous step needed more than ``slow_newton`` residuals.
-        Forces are exact at every residual whatever the tangent's age.
+        Forces are exact at every residual whatever the tangent's age. Measured (flexible crank, 36x9, 10 N
+        Newton tolerance, 200 deg): every 1 / 2 / 4 / 8 steps took 2.03 / 2.08 / 2.12 / 2.16 film solves per
+        bearing and step with 1.0 / 0.53 / 0.37 / 0.32 tangents; a tangent adds ~25 % to a film solve (0.7 of
+        2.6 ms at 90x24, issue 5 note),
+        so 4 is kept.
     tangent_move : float
         Also recompute a bearing's tangent when its journal moved by more than this many radial clearances
         (or its velocity by as much per step) since the tangent was taken, > 0.

@@ -54,6 +54,9 @@ class Integrator:
     0.02 N -> 1 N -> 10 N -> 100 N took 3.86 -> 2.82 -> 2.13 -> 2.00 film solves per bearing and step (2 is the
     least: predictor + one update); from 0.02 N to 10 N the cycle-mean friction power of every bearing changed
     by < 2e-5, MB5 h_min by 0.1 nm and p_max by < 3e-5 (90x24: see benchmarks/cycle.py and the issue note).
+    ``jacobian_every_step``: a Jacobian at every step (default); keeping it across steps while it contracts
+    (Exudyn's modified Newton) took 3.98 instead of 2.12 film solves per bearing and step for 0.13 Jacobians per
+    step (contractivity 0.05; 36x9, measured), which costs more than the ~4 ms Jacobian it saves.
     ``jacobian_contractivity``: Exudyn's modified
     Newton refreshes its Jacobian when an iteration reduces the residual by less than this factor.
     ``linear_solver``: Exudyn's ``LinearSolverType`` name; "EigenDense" (default) factorises the ~160 coupled
@@ -194,7 +197,11 @@ class Integrator:
     def _thin_film(self):
         """Film thickness (m) below which the step is halved. The default 4 sigma: a step study (rigid crank,
         1600 rpm fired, 36x9) gave 774.97 W at 0.5 deg without halving and 775.06 W at 0.25 deg, MB5 h_min 3.249 um
-        both, so full-film stretches need no finer step; the old 0.15 c halved nearly every step."""
+        both, so full-film stretches need no finer step; the old 0.15 c halved nearly every step.
+        Flexible crank (20 modes, 90x24, shell edge relief, 10 N Newton tolerance), against 0.25 deg everywhere
+        (2880 steps, 4881.2 W): this rule (1960 steps) 4874.7 W, per bearing within 0.32 % except MB5 -0.99 %;
+        0.5 deg without halving (1440 steps) 4860.8 W, MB1 -0.73 %, MB5 -1.33 % (measured): the halving is kept,
+        and MB5's friction power is converged in the step only to about 1 %."""
         if self.thin_film_ratio is not None:
             return self.thin_film_ratio * self._clearance()
         return 4.0 * self.model.engine.main_bearings.composite_roughness

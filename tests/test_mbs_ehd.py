@@ -204,3 +204,29 @@ def test_pressure_map_is_the_peak_state(fired_run):
         assert peak == pytest.approx(peaks[b - 1], rel=1e-6)
         assert p.max() == pytest.approx(peak, rel=1e-6)
         assert any(s.t == t for s in samples)
+
+
+def test_film_process_gives_the_same_films(engine):
+    """MB2 and MB4 solved in a second process (EHDBearings(film_processes=1)) give the same coupled run as all
+    films in this process: bearing forces, friction torques and film results of every step equal to 1e-12."""
+    def run(processes):
+        model = build_crank_train(engine, curve_for(engine, 1600.0), 1600.0, start_angle_deg=170.0)
+        bearings, oil = engine_bearings(engine, grid=GRID)
+        law = EHDBearings([FilmSolver(b, oil) for b in bearings], film_processes=processes)
+        integ = Integrator(model, law, step_deg=1.0)
+        try:
+            integ.advance(15.0)
+            maps = {b: m[1].copy() for b, m in law.maps.items()}
+        finally:
+            law.close()
+        return integ.samples, maps
+
+    serial, serial_maps = run(0)
+    parallel, parallel_maps = run(1)
+    assert len(serial) == len(parallel) >= 15
+    for a, b in zip(serial, parallel):
+        np.testing.assert_allclose(b.bearing, a.bearing, rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose([e.min_film_thickness for e in b.evaluations],
+                                   [e.min_film_thickness for e in a.evaluations], rtol=1e-12)
+    for k in serial_maps:
+        np.testing.assert_allclose(parallel_maps[k], serial_maps[k], rtol=1e-12, atol=1e-6)

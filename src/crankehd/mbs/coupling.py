@@ -92,6 +92,138 @@ def check_friction_torque(name, bearing, result, max_friction_coefficient=MAX_FR
             f"oil's limiting shear stress gave this; see crankehd.mbs.coupling.friction_torque_bound)")
 
 
+def _film_worker(fd):
+    """Body of a film process (:class:`FilmProcess`), on the socket ``fd``: receives the specs of its
+    solvers, builds one FilmSolver per ``(index, spec)``, then answers ``(operation, payload)`` requests in order
+    until ``None`` or the end of the connection."""
+    from multiprocessing.connection import Connection
+
+    from ..ehd import FilmSolver
+
+    conn = Connection(fd)
+    solvers = {i: FilmSolver(bearing, oil, **kw) for i, (bearing, oil, kw) in conn.recv()}
+    while True:
+        try:
+            msg = conn.recv()
+        except EOFError:
+            return
+        if msg is None:
+            return
+        op, payload = msg
+        try:
+            if op == "evaluate":
+                out = [solvers[i].evaluate(*args, **kw) for i, args, kw in payload]
+            elif op == "commit":
+                out = [solvers[i].commit() for i in payload]
+            elif op == "history":
+                out = solvers[payload].history()
+            elif op == "restore":
+                out = solvers[payload[0]].restore(payload[1])
+            elif op == "film_temperature":
+                out = solvers[payload].film_temperature
+            else:
+                raise ValueError(f"film process: unknown operation {op!r}")
+        except Exception as exc:  # returned to the parent and raised there
+            conn.send((False, exc))
+        else:
+            conn.send((True, out))
+
+
+class FilmProcess:
+    """A second Python process that holds the film solvers of some bearings, so that their film solves run in
+    parallel with the others' (the compiled film kernels hold the GIL: threads would not overlap).
+
+    ``solvers``: {index: FilmSolver} to move there (they are rebuilt in the process from their bearing,
+    lubricant and options, and their history is copied). Requests are answered in order; an exception in the
+    process is raised in the caller. The process is started by ``subprocess`` (not ``multiprocessing``, whose
+    spawn re-runs an unguarded main script), in its own session (Ctrl-C goes to the parent only), and ends when
+    the connection closes.
+    """
+
+    def __init__(self, solvers):
+        import os
+        import socket
+        import subprocess
+        import sys
+        from multiprocessing.connection import Connection
+        from pathlib import Path
+
+        specs = []
+        for i, s in solvers.items():
+            kw = {"thermal": s.thermal, "supply_temperature": s.supply_temperature,
+                  "housing_heat_share": s.housing_heat_share, "cavitation": s.cavitation}
+            specs.append((i, (s.bearing, s.base_lubricant, kw)))
+        mine, theirs = socket.socketpair()
+        package_root = str(Path(__file__).resolve().parents[2])  # the crankehd this process runs
+        code = (f"import sys; sys.path.insert(0, {package_root!r}); "
+                f"from crankehd.mbs.coupling import _film_worker; _film_worker({theirs.fileno()})")
+        self.process = subprocess.Popen([sys.executable, "-c", code], pass_fds=[theirs.fileno()],
+                                        start_new_session=True, stdin=subprocess.DEVNULL)
+        theirs.close()
+        self._conn = Connection(os.dup(mine.fileno()))
+        mine.close()
+        self.pending = False
+        self._conn.send(specs)
+        for i, s in solvers.items():
+            self.call("restore", (i, s.history()))
+
+    def submit(self, op, payload):
+        self._conn.send((op, payload))
+        self.pending = True
+
+    def collect(self):
+        try:
+            ok, out = self._conn.recv()
+        except EOFError:
+            raise ConvergenceError(f"the film process ended (exit code {self.process.poll()})") from None
+        finally:
+            self.pending = False
+        if not ok:
+            raise out
+        return out
+
+    def call(self, op, payload):
+        self.submit(op, payload)
+        return self.collect()
+
+    def close(self):
+        try:
+            self._conn.send(None)
+            self._conn.close()
+        except (OSError, ValueError):
+            pass
+        try:
+            self.process.wait(timeout=5.0)
+        except Exception:
+            self.process.kill()
+
+
+class RemoteFilm:
+    """Stand-in for a FilmSolver that lives in a :class:`FilmProcess` (same calls as used by EHDBearings:
+    ``evaluate``, ``commit``, ``history``, ``restore``, ``bearing``, ``film_temperature``)."""
+
+    def __init__(self, process, index, solver):
+        self.process, self.index = process, index
+        self.bearing = solver.bearing
+        self.thermal = solver.thermal
+
+    def evaluate(self, *args, **kw):
+        return self.process.call("evaluate", [(self.index, args, kw)])[0]
+
+    def commit(self):
+        self.process.call("commit", [self.index])
+
+    def history(self):
+        return self.process.call("history", self.index)
+
+    def restore(self, history):
+        self.process.call("restore", (self.index, history))
+
+    @property
+    def film_temperature(self):
+        return self.process.call("film_temperature", self.index)
+
+
 class _BearingLaw:
     def install(self, model):
         self.model = model
@@ -186,10 +318,15 @@ class EHDBearings(_BearingLaw):
     max_friction_coefficient : float or None
         Plausibility bound of every accepted film's friction torque (:func:`friction_torque_bound`), in (0, 10];
         None: no check. An accepted step beyond it raises :class:`ConvergenceError` naming the bearing.
+    film_processes : int
+        0 (default): all films in this process. 1: the films of MB2 and MB4 in a second process
+        (:class:`FilmProcess`), solved at the same time as the others (results identical; the film solves are
+        ~80 % of a flexible 90x24 cycle, so on two free cores this cuts the wall time by about a third; the
+        second process adds its own memory, ~0.3 GB). Call :meth:`close` (or drop the object) to end it.
     """
 
     def __init__(self, solvers, *, tangent_every=4, slow_newton=4, tangent_move=0.01, friction_tangent=False,
-                 max_friction_coefficient=MAX_FRICTION_COEFFICIENT):
+                 max_friction_coefficient=MAX_FRICTION_COEFFICIENT, film_processes=0):
         self.max_friction_coefficient = (None if max_friction_coefficient is None else
                                          check_range("max_friction_coefficient", max_friction_coefficient, 0.0,
                                                      10.0, low_inclusive=False))
@@ -216,6 +353,9 @@ class EHDBearings(_BearingLaw):
         self.D = [np.zeros((6, 6)) for _ in self.solvers]
         self.K_inv = [None] * len(self.solvers)  # inverse of K[TANGENT_IDX, TANGENT_IDX], set with the tangent
         self._idx = np.array(TANGENT_IDX)
+        self.film_processes = int(check_range("film_processes", film_processes, 0, 1))
+        self.process = None
+        self.remote = []  # indices of the bearings whose films are solved in the film process
 
     def install(self, model):
         super().install(model)
@@ -233,6 +373,14 @@ class EHDBearings(_BearingLaw):
             self.force_loads.append(mbs.AddLoad(ii.LoadForceVector(markerNumber=m, loadVector=[0.0, 0.0, 0.0])))
             self.torque_loads.append(mbs.AddLoad(ii.LoadTorqueVector(markerNumber=m, loadVector=[0.0, 0.0, 0.0])))
         self._exu = exu
+        if self.film_processes and self.process is None and len(self.solvers) > 1:
+            # the even bearings (MB2, MB4: the most loaded, the slowest films) go to the second process
+            self.remote = list(range(1, len(self.solvers), 2))
+            self.process = FilmProcess({i: self.solvers[i] for i in self.remote})
+            for i in self.remote:
+                self.solvers[i] = RemoteFilm(self.process, i, self.solvers[i])
+            import weakref
+            weakref.finalize(self, self.process.close)
 
         def pre_newton(mbs_, t, newton_it, disc_it):
             # also at Exudyn's predictor (newton_it 0): letting the connector's linear law of the previous step
@@ -242,6 +390,11 @@ class EHDBearings(_BearingLaw):
             return 0  # no Jacobian request (exudyn ignores the value)
 
         mbs.SetPreNewtonResidualUserFunction(pre_newton)
+
+    def close(self):
+        """End the film process (if any); its films then stay unusable. Safe to call more than once."""
+        if self.process is not None:
+            self.process.close()
 
     def update(self, t):
         """Solve every film at the current iterate and set connector tangent and loads (called per residual).
@@ -253,61 +406,94 @@ class EHDBearings(_BearingLaw):
         (contraction 0.45-0.5 per iteration, measured).
         """
         t0 = time.perf_counter()
-        mbs = self.model.mbs
         dt = None if self.t_commit is None else t - self.t_commit
         if dt is not None and dt <= 0.0:
             dt = None
-        ehd = 0.0
-        idx = self._idx
-        for i, (c, (u, th, v, w)) in enumerate(zip(self.model.bearing_connectors, self.states())):
+        plan = []
+        for i, (u, th, v, w) in enumerate(self.states()):
             rates = journal_axis_rate(th, w)
             tangent = self.need_tangent or self._moved(i, u, v, dt)
-            s = time.perf_counter()
             args = (u[0], u[1], v[0], v[1], w[2], dt, 0.0, (th[0], th[1]), rates)
-            res = self.solvers[i].evaluate(*args, tangent=tangent)
-            self.last_args[i] = args
-            ehd += time.perf_counter() - s
-            self.calls += 1
-            film = np.array([res.force[0], res.force[1], 0.0, res.moment[0], res.moment[1], res.friction_torque])
-            if not np.isfinite(film).all():
-                raise ConvergenceError(f"EHD film of MB{i + 1} returned a non-finite force or moment at "
-                                       f"t = {t:.6g} s")
-            self.results[i] = res
-            self.journal[i] = (u, th, v, w, rates)
-            if tangent:
-                self.tangents += 1
-                self.tangent_state[i] = (u[:2].copy(), v[:2].copy(), dt)
-                self.K[i], self.D[i] = self._tangent(i, res, w[2])
-                if self.friction_tangent:
-                    ehd += self._friction_tangent(i, args, res)  # its film solves count as EHD time
-                mbs.SetObjectParameter(c, "stiffness", self.K[i])
-                mbs.SetObjectParameter(c, "damping", self.D[i])
-                # inverse of the radial/tilt block, kept with the tangent: the offset below needs it at every
-                # residual (np.linalg.solve per bearing and residual was a fifth of the glue)
+            plan.append((u, th, v, w, rates, tangent, args))
+        try:
+            ehd = self._solve_all(t, plan, dt)
+        finally:
+            if self.process is not None and self.process.pending:  # a local film failed: drop the answer
                 try:
-                    self.K_inv[i] = np.linalg.inv(self.K[i][np.ix_(idx, idx)])
-                except np.linalg.LinAlgError:
-                    self.K_inv[i] = None
-            qvec = np.array([u[0], u[1], u[2], th[0], th[1], 0.0])
-            wvec = np.array([v[0], v[1], v[2], w[0], w[1], w[2]])
-            # the connector law carries the film force and moment itself: offset chosen so that
-            # -(K (q - offset) + D qd) = film in the radial and tilt directions. Carrying it as a load on the
-            # journal instead left the change of the marker Jacobian under that load (~2x the film force) out
-            # of the Newton Jacobian: on the flexible crank Newton then contracted only by 0.6 near firing.
-            Dw = self.D[i] @ wvec
-            offset = np.zeros(6)
-            if self.K_inv[i] is not None:  # singular tangent: all of the film as a load (below)
-                offset[idx] = qvec[idx] + self.K_inv[i] @ (film[idx] + Dw[idx])
-            mbs.SetObjectParameter(c, "offset", offset)
-            f_conn = -(self.K[i] @ (qvec - offset) + Dw)
-            base = -(self.base_k[i] @ qvec + self.base_d[i] @ wvec)  # thrust part stays in the connector
-            extra = film + base - f_conn  # the friction torque (and round-off)
-            mbs.SetLoadParameter(self.force_loads[i], "loadVector", extra[:3].tolist())
-            mbs.SetLoadParameter(self.torque_loads[i], "loadVector", extra[3:].tolist())
+                    self.process.collect()
+                except Exception:
+                    pass
         self.need_tangent = False
         self.residuals_this_step += 1
         self.time_ehd += ehd
         self.time_glue += time.perf_counter() - t0 - ehd
+
+    def _solve_all(self, t, plan, dt):
+        """Solve every bearing's film for its ``plan`` entry and apply the results; returns the film time (s)."""
+        ehd = 0.0
+        if self.remote:  # the film process solves its bearings while this one solves the others
+            self.process.submit("evaluate", [(i, plan[i][6], {"tangent": plan[i][5]}) for i in self.remote])
+        for i, state in enumerate(plan):
+            if i in self.remote:
+                continue
+            s = time.perf_counter()
+            res = self.solvers[i].evaluate(*state[6], tangent=state[5])
+            ehd += time.perf_counter() - s
+            ehd += self._apply(i, t, res, state, dt)
+        if self.remote:
+            s = time.perf_counter()
+            remote = self.process.collect()  # the wait counts as film time (the solves ran meanwhile)
+            ehd += time.perf_counter() - s
+            for i, res in zip(self.remote, remote):
+                ehd += self._apply(i, t, res, plan[i], dt)
+        return ehd
+
+    def _apply(self, i, t, res, state, dt):
+        """Take bearing ``i``'s film result ``res`` at ``state`` = (u, theta, v, w, rates, tangent, args): set the
+        connector's tangent (if due), offset and journal loads. Returns film time spent here (s)."""
+        mbs = self.model.mbs
+        c = self.model.bearing_connectors[i]
+        idx = self._idx
+        u, th, v, w, rates, tangent, args = state
+        ehd = 0.0
+        self.last_args[i] = args
+        self.calls += 1
+        film = np.array([res.force[0], res.force[1], 0.0, res.moment[0], res.moment[1], res.friction_torque])
+        if not np.isfinite(film).all():
+            raise ConvergenceError(f"EHD film of MB{i + 1} returned a non-finite force or moment at t = {t:.6g} s")
+        self.results[i] = res
+        self.journal[i] = (u, th, v, w, rates)
+        if tangent:
+            self.tangents += 1
+            self.tangent_state[i] = (u[:2].copy(), v[:2].copy(), dt)
+            self.K[i], self.D[i] = self._tangent(i, res, w[2])
+            if self.friction_tangent:
+                ehd += self._friction_tangent(i, args, res)  # its film solves count as EHD time
+            mbs.SetObjectParameter(c, "stiffness", self.K[i])
+            mbs.SetObjectParameter(c, "damping", self.D[i])
+            # inverse of the radial/tilt block, kept with the tangent: the offset below needs it at every
+            # residual (np.linalg.solve per bearing and residual was a fifth of the glue)
+            try:
+                self.K_inv[i] = np.linalg.inv(self.K[i][np.ix_(idx, idx)])
+            except np.linalg.LinAlgError:
+                self.K_inv[i] = None
+        qvec = np.array([u[0], u[1], u[2], th[0], th[1], 0.0])
+        wvec = np.array([v[0], v[1], v[2], w[0], w[1], w[2]])
+        # the connector law carries the film force and moment itself: offset chosen so that
+        # -(K (q - offset) + D qd) = film in the radial and tilt directions. Carrying it as a load on the
+        # journal instead left the change of the marker Jacobian under that load (~2x the film force) out
+        # of the Newton Jacobian: on the flexible crank Newton then contracted only by 0.6 near firing.
+        Dw = self.D[i] @ wvec
+        offset = np.zeros(6)
+        if self.K_inv[i] is not None:  # singular tangent: all of the film as a load (below)
+            offset[idx] = qvec[idx] + self.K_inv[i] @ (film[idx] + Dw[idx])
+        mbs.SetObjectParameter(c, "offset", offset)
+        f_conn = -(self.K[i] @ (qvec - offset) + Dw)
+        base = -(self.base_k[i] @ qvec + self.base_d[i] @ wvec)  # thrust part stays in the connector
+        extra = film + base - f_conn  # the friction torque (and round-off)
+        mbs.SetLoadParameter(self.force_loads[i], "loadVector", extra[:3].tolist())
+        mbs.SetLoadParameter(self.torque_loads[i], "loadVector", extra[3:].tolist())
+        return ehd
 
     def _friction_tangent(self, i, args, res):
         """Derivatives of the friction torque (row 5 of the connector law) and of the film force and moment with
@@ -464,7 +650,10 @@ class EHDBearings(_BearingLaw):
             if res is not None and (best is None or res.max_pressure > best):
                 self._map_peaks[i + 1] = res.max_pressure
                 self._map_pending[i + 1] = (t, self.last_args[i], s.history())
-            s.commit()
+            if i not in self.remote:
+                s.commit()
+        if self.remote:
+            self.process.call("commit", self.remote)
         self.t_commit = t
         self.steps += 1
         if self.steps % max(self.tangent_every, 1) == 0 or self.residuals_this_step > self.slow_newton:

@@ -3,7 +3,7 @@
 
 Run: /work/main/.venv/bin/python benchmarks/cycle.py [--grid 90x24] [--step-deg 0.5] [--degrees 720]
      [--crankshaft rigid|flexible] [--modes 20] [--friction-tangent] [--newton-abs-tolerance N]
-     [--tangent-every N] [--linear-solver EXUdense|EigenDense]
+     [--tangent-every N] [--linear-solver EXUdense|EigenDense] [--film-processes 0|1]
 Default: the settings of ``crankehd run`` with no options (read from its argument parser: grid, step, crankshaft,
 modes; the coupling and Newton settings are those of ``run_cycles`` and ``Integrator``), one full 720 deg cycle
 after a 20 deg run-in (not timed: Numba compilation, the journals settle). ``--crankshaft flexible --modes 20`` is
@@ -50,7 +50,24 @@ def run_defaults():
     # the command maps "no --modes" to its DEFAULT_MODES (0 = the full Craig-Bampton basis)
     modes = cli.modes if cli.modes is not None else getattr(cli_run, "DEFAULT_MODES", None)
     return {"grid": cli.grid, "step_deg": cli.step_deg, "crankshaft": cli.crankshaft, "modes": modes,
-            "tangent_every": kw["tangent_every"]}
+            "tangent_every": kw["tangent_every"], "film_processes": kw.get("film_processes", 0)}
+
+
+def child_usage(law):
+    """(CPU s, peak RSS MB) of the film process of ``law`` so far (/proc), (0, 0) without one."""
+    process = getattr(law, "process", None)
+    if process is None:
+        return 0.0, 0.0
+    pid = process.process.pid
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    cpu = (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    rss = 0.0
+    with open(f"/proc/{pid}/status") as f:
+        for line in f:
+            if line.startswith("VmHWM:"):
+                rss = int(line.split()[1]) / 1024.0
+    return cpu, rss
 
 
 def uptime():
@@ -75,6 +92,8 @@ def main():
     ap.add_argument("--newton-abs-tolerance", type=float, default=None,
                     help="Newton residual tolerance (N), default that of Integrator")
     ap.add_argument("--linear-solver", default=None, help="Exudyn linear solver, default that of Integrator")
+    ap.add_argument("--film-processes", type=int, default=d["film_processes"],
+                    help="1: the films of MB2 and MB4 in a second process (EHDBearings(film_processes=1))")
     ap.add_argument("--friction-tangent", action="store_true",
                     help="add the finite-difference friction row and spin column to the connector tangent")
     args = ap.parse_args()
@@ -89,7 +108,7 @@ def main():
     model = build_crank_train(engine, curve, 1600.0, start_angle_deg=-RUN_IN_DEG, crankshaft=args.crankshaft,
                               reduced=reduced)
     law = EHDBearings([FilmSolver(b, oil) for b in bearings], friction_tangent=args.friction_tangent,
-                      tangent_every=args.tangent_every)
+                      tangent_every=args.tangent_every, film_processes=args.film_processes)
     options = {}
     if args.newton_abs_tolerance is not None:
         options["newton_abs_tolerance"] = args.newton_abs_tolerance
@@ -104,7 +123,7 @@ def main():
     e0, g0, x0, c0, s0 = law.time_ehd, law.time_glue, integ.time_exudyn, law.calls, len(integ.samples)
     tg0, j0, tm0 = law.tangents, integ.solver.it.newtonJacobiCount, exudyn_timers(integ.solver)
     load0 = uptime()
-    t0, cpu0 = time.perf_counter(), time.process_time()
+    t0, cpu0, child0 = time.perf_counter(), time.process_time(), child_usage(law)[0]
     failed = None
     try:
         integ.advance(args.degrees)
@@ -112,6 +131,10 @@ def main():
         failed = str(exc).split(" (")[0]
         print("  error:", str(exc).replace("\n", " ")[:900])
     wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
+    child_cpu, child_mem = child_usage(law)
+    child_cpu -= child0
+    cpu += child_cpu
+    law.close()
     ehd, glue = law.time_ehd - e0, law.time_glue - g0
     exudyn = (integ.time_exudyn - x0) - ehd - glue
     other = wall - (integ.time_exudyn - x0)
@@ -121,12 +144,13 @@ def main():
     done_deg = math.degrees(integ.t * model.omega) - RUN_IN_DEG
     partial = done_deg < 720.0 - 1e-6
     scale = 720.0 / max(done_deg, 1e-9)
-    mem = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    mem = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0 + child_mem
     modes = model.flexible[0].n_modes if model.flexible is not None else 0
     print(f"full cycle, 1600 rpm fired, {args.crankshaft} crank ({modes} modal coordinates), grid "
           f"{grid[0]}x{grid[1]}, step {args.step_deg:g} deg, tangent every {law.tangent_every} steps, Newton "
           f"tolerance {integ.settings.timeIntegration.newton.absoluteTolerance:g} N, linear solver "
-          f"{integ.settings.linearSolver.solverType}, friction tangent {'on' if law.friction_tangent else 'off'}")
+          f"{integ.settings.linearSolver.solverType}, friction tangent {'on' if law.friction_tangent else 'off'}, "
+          f"film processes {1 + law.film_processes} (CPU below: both)")
     if failed:
         print(f"  FAILED after {done_deg:.0f} deg: {failed}")
     print(f"  measured {done_deg:g} deg: {wall:.1f} s wall, {cpu:.1f} s CPU, {steps} steps "
@@ -147,7 +171,7 @@ def main():
           f"{tm['jacobianODE2']:.1f}, factorisation {tm['factorization']:.1f}, residuals {tm['ODE2RHS']:.1f}, "
           f"mass matrix {tm['massMatrix']:.1f}, Python recording/commit/loads {user:.1f}), glue "
           f"{glue / steps * 1e3:.1f} ms")
-    print(f"  peak memory (RSS) {mem:.0f} MB   (target < 2048 MB)")
+    print(f"  peak memory (RSS{', both processes' if child_mem else ''}) {mem:.0f} MB   (target < 2048 MB)")
     print(f"  chunks repeated with a smaller step: {integ.chunks_repeated}")
     print(f"  machine load (uptime 1/5/15 min): before {load0}, after {uptime()}  (2 cores, shared)")
     return 0

@@ -972,6 +972,131 @@ def adjoint_rhs(prim_p, phia, phib, fixed, cavitation, p0, F, nvec, G):
 
 
 @njit(cache=True)
+def limited_shear_slopes(tau_newtonian, limit, exponent):
+    """d/d tau_N and d/d limit of :func:`limited_shear` ``tau_N (1 + r^n)^(-1/n)``, r = |tau_N|/limit:
+    ``(1 + r^n)^(-1/n - 1)`` and ``tau_N r^n (1 + r^n)^(-1/n - 1) / limit``; at limit <= 0 (no oil, the
+    function is 0 and tends to limit * sign(tau_N)) 0 and sign(tau_N)."""
+    if limit <= 0.0:
+        return 0.0, (1.0 if tau_newtonian > 0.0 else (-1.0 if tau_newtonian < 0.0 else 0.0))
+    r = abs(tau_newtonian) / limit
+    if r == 0.0:
+        return 1.0, 0.0
+    if r <= 1.0:
+        rn = r ** exponent
+        c = (1.0 + rn) ** (-1.0 / exponent - 1.0)
+        return c, tau_newtonian * rn * c / limit
+    # r > 1: written with r^-n so that it cannot overflow; (1 + r^n)^(-1/n-1) = r^(-1-n) (1 + r^-n)^(-1/n-1)
+    rm = r ** (-exponent)
+    c = (1.0 + rm) ** (-1.0 / exponent - 1.0)
+    sgn = 1.0 if tau_newtonian > 0.0 else -1.0
+    return c * rm / r, sgn * c
+
+
+@njit(cache=True)
+def friction_derivatives(p, theta, F, nz, nt, ds, dz, radius, uj, us, sigma, mu_b, lub, sfw, tau_l0, gamma_l, n_l,
+                         gp, gth, ghr):
+    """Partial derivatives of the journal friction torque of :func:`post_process` (out[4] + out[5], N m) at a
+    fixed film: d/dp per cell (gp, N m/Pa; through the pressure gradient of the neighbours, the viscosity, the
+    lining's deformation and the asperity pressure, the limiting shear stress), d/dtheta (gth, N m) and d/d h_rigid
+    (ghr, N m/m) per cell, into the arrays; returns d/d omega_journal (N m s) at fixed p, theta. Same
+    discretisation and branches as post_process (the clamps ``max(h/sigma, 1e-3)`` and ``max(h, 1e-3 sigma)``
+    have zero slope below them)."""
+    n = p.shape[0]
+    area = ds * dz
+    du = uj - us
+    c0 = radius * area
+    dw = 0.0
+    sgn = 1.0 if du > 0.0 else (-1.0 if du < 0.0 else 0.0)
+    for k in range(n):
+        gp[k] = 0.0
+        gth[k] = 0.0
+        ghr[k] = 0.0
+    for i in range(nt):
+        for j in range(nz):
+            k = i * nz + j
+            kw = ((i - 1 + nt) % nt) * nz + j
+            ke = ((i + 1) % nt) * nz + j
+            pk = p[k]
+            h = F[F_H, k]
+            eta = F[F_ETA, k]
+            _eta, deta = viscosity_kernel(pk, lub)
+            dpds = (p[ke] - p[kw]) / (2.0 * ds)
+            if sigma > 0.0:
+                dHs = 1.0 / sigma if h / sigma > 1e-3 else 0.0
+                phf, dphf, phfs, dphfs, phfp, dphfp = shear_stress_factors(max(h / sigma, 1e-3))
+                hh = max(h, 1e-3 * sigma)
+                dhh = 1.0 if h > 1e-3 * sigma else 0.0
+            else:
+                dHs, phf, dphf, phfs, dphfs, phfp, dphfp = 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0
+                hh, dhh = h, 1.0
+            th = theta[k]
+            fac = phf - sfw * phfs
+            couette_j = eta * du / hh * fac
+            tau_n = -th * couette_j - phfp * 0.5 * hh * dpds
+            # slopes of tau_n
+            dcou_dh = eta * du * (-dhh / (hh * hh) * fac + (dphf - sfw * dphfs) * dHs / hh)
+            dpois_dh = 0.5 * dpds * (dphfp * dHs * hh + phfp * dhh)
+            dtau_dh = -th * dcou_dh - dpois_dh
+            dtau_deta = -th * couette_j / eta
+            dtau_dgrad = -phfp * 0.5 * hh / (2.0 * ds)       # per unit of p[ke], minus that for p[kw]
+            dtau_ddu = -th * eta / hh * fac
+            s1, s2 = 1.0, 0.0
+            tau_lim = 0.0
+            if tau_l0 > 0.0:
+                tau_lim = tau_l0 + gamma_l * max(pk, 0.0)
+                s1, s2 = limited_shear_slopes(tau_n, th * tau_lim, n_l)
+            gth[k] += c0 * (s1 * (-couette_j) + s2 * tau_lim)
+            gp[k] += c0 * (s1 * (dtau_dh * F[F_DHDP, k] + dtau_deta * deta)
+                           + (s2 * th * gamma_l if pk > 0.0 else 0.0))
+            gp[ke] += c0 * s1 * dtau_dgrad
+            gp[kw] -= c0 * s1 * dtau_dgrad
+            ghr[k] += c0 * s1 * dtau_dh * F[F_DHDHR, k]
+            dw += c0 * s1 * dtau_ddu * radius
+            # asperity shear -radius mu_b p_b sgn(du) area
+            gp[k] -= c0 * mu_b * sgn * F[D_P + 4, k]
+            ghr[k] -= c0 * mu_b * sgn * F[D_HR + 4, k]
+    return dw
+
+
+@njit(cache=True)
+def reduced_rhs(g, prim_p, phia, phib, fixed, cavitation, p0, gth, out):
+    """Adjoint right-hand side of an output with partials g = d/dp (per Pa) and gth = d/dtheta per cell: its
+    derivative with respect to the reduced unknowns (dp = p0 x, dtheta = phia/phib x where p is the unknown; dp =
+    p0 phib/phia x, dtheta = x where theta is; feed cells x = 0)."""
+    for k in range(g.shape[0]):
+        if fixed[k]:
+            out[k] = 0.0
+        elif not cavitation:
+            out[k] = p0 * g[k]
+        elif prim_p[k]:
+            out[k] = p0 * g[k] + gth[k] * phia[k] / phib[k]
+        else:
+            out[k] = p0 * g[k] * phib[k] / phia[k] + gth[k]
+
+
+@njit(cache=True)
+def adjoint_row(w, Jhr, indptr, indices, fixed, F, theta, dhr_dq, area, r0, direct_hr, out):
+    """One output's row out (8,) of d/d(q, qd) from its adjoint w (n,), as :func:`adjoint_tangent`: ``-w^T dR /
+    r0`` plus its direct dependence on the rigid gap ``direct_hr`` (per cell, per m) through dhr_dq."""
+    n = w.shape[0]
+    for b in range(8):
+        out[b] = 0.0
+    for c in range(n):
+        v = 0.0
+        for e in range(indptr[c], indptr[c + 1]):
+            r = indices[e]
+            if not fixed[r]:
+                v += Jhr[e] * w[r]
+        rate = 0.0 if fixed[c] else area * F[F_RHO, c] * theta[c] * F[F_PHI, c]
+        wa = -v / r0 + direct_hr[c]
+        ra = -rate * w[c] / r0
+        for b in range(4):
+            d = dhr_dq[c, b]
+            out[b] += wa * d
+            out[4 + b] += ra * d
+
+
+@njit(cache=True)
 def adjoint_tangent(W, Jhr, indptr, indices, fixed, F, theta, dhr_dq, nvec, area, r0, T):
     """T (4, 8) = d(force, moment)/d(q, qd) from the adjoint W (n, 4): ``T = -W^T dR / r0`` with the residual's
     parameter derivatives dR = [Jhr dhr_dq, diag(area rho theta dh_T/dh) dhr_dq] (feed rows zero), plus the

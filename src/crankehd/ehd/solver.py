@@ -19,6 +19,10 @@ factorisation it is refined against the exact reduced matrix (or the matrix is r
 long, which also freshens the factorisation for the next evaluations). Fallbacks: cold restart, then continuation
 in the squeeze rate; then ConvergenceError carrying the state.
 
+``evaluate(..., friction_tangent=True)`` adds the friction-torque row and the journal-speed column of the tangent
+from the same adjoint (a fifth column: the torque's derivative with respect to the reduced unknowns), the torque's
+partial derivatives (:func:`film.friction_derivatives`) and the residual's speed derivative.
+
 Sign conventions: ``force``/``moment`` act ON THE JOURNAL in the block frame; ``stiffness[i, j] = d force_i /
 d q_j`` with force = (Fx, Fy, Mx, My) and q = (x, y, tilt_x, tilt_y); ``damping`` the same w.r.t. (vx, vy,
 tilt_rate_x, tilt_rate_y). (A multibody spring law f = K u uses K = -stiffness.) Torques are about +z.
@@ -126,6 +130,10 @@ class EvaluationResult:
     asperity force); supply_flow (m^3/s into the film from feed cells) and side_flow (m^3/s out of both edges);
     stiffness (4, 4) and damping (4, 4) (see module docstring); iterations (Newton); fields (dict of (n_circ,
     n_axial) arrays p, theta, h, asperity_pressure when requested, else None).
+    With ``friction_tangent=True`` also (else None): friction_stiffness (4,) d friction_torque / d(x, y, tilt_x,
+    tilt_y) (N m/m, N m/rad), friction_damping (4,) d friction_torque / d(vx, vy, tilt rates) (N m s/m, N m s/rad)
+    and spin_derivative (5,) d(Fx, Fy, Mx, My, friction_torque) / d omega_journal (N s, N m s), from the same
+    adjoint as the force tangent (a fifth column) and the torque's own partial derivatives.
     """
 
     force: np.ndarray
@@ -152,6 +160,9 @@ class EvaluationResult:
     stiffness: np.ndarray | None = None
     damping: np.ndarray | None = None
     fields: dict | None = None
+    friction_stiffness: np.ndarray | None = None
+    friction_damping: np.ndarray | None = None
+    spin_derivative: np.ndarray | None = None
 
 
 class _Film:
@@ -573,7 +584,7 @@ class _Film:
                 "cavitation": bool(cavitation), "omega_j": omega_j, "omega_s": omega_s}
 
     # --- outputs ------------------------------------------------------------------------------------------------
-    def outputs(self, ctx, p, th, lu, iterations, edge, tangent=True, fields=False):
+    def outputs(self, ctx, p, th, lu, iterations, edge, tangent=True, fields=False, friction_tangent=False):
         b = self.b
         F = self.F
         uj = self.radius * ctx["omega_j"]
@@ -597,8 +608,10 @@ class _Film:
             asperity_load=float(np.hypot(o[16], o[17])), fluid_force=o[14:16].copy(),
             asperity_force=o[16:18].copy(),
             supply_flow=supply_mass / self.rho0, side_flow=edge / self.rho0, iterations=iterations)
-        if tangent:
-            res.stiffness, res.damping = self.tangent(ctx, p, th, lu)
+        if tangent or friction_tangent:
+            res.stiffness, res.damping, extra = self.tangent(ctx, p, th, lu, friction=friction_tangent)
+            if extra is not None:
+                res.friction_stiffness, res.friction_damping, res.spin_derivative = extra
         if fields:
             shp = (self.nt, self.nz)
             res.fields = {"p": p.reshape(shp).copy(), "theta": th.reshape(shp).copy(),
@@ -676,8 +689,10 @@ class _Film:
             W = _lu_solve_transposed(lu, G)
         return W
 
-    def tangent(self, ctx, p, th, lu):
-        """d(force, moment)/d(position, tilt) and /d(velocity, tilt rate) from the converged linearisation.
+    def tangent(self, ctx, p, th, lu, friction=False):
+        """d(force, moment)/d(position, tilt) and /d(velocity, tilt rate) from the converged linearisation, and
+        with ``friction`` the friction-torque row and the spin column (:meth:`_friction_tangent`; None without,
+        and with a dense compliance). Returns (stiffness, damping, friction part or None).
 
         Without a dense compliance the force sensitivities come from the adjoint: the forces are linear in the
         pressures, ``dF/dq = G^T A^-1 B`` with G (n, 4) the force directions through the reduced unknowns and
@@ -697,13 +712,19 @@ class _Film:
         area = self.ds * self.dz
         fixed = ctx["fixed"]
         if self.Cd is None:
-            G = np.empty((n, 4))
+            G = np.empty((n, 5 if friction else 4))
             K.adjoint_rhs(self.prim, self.phia, self.phib, fixed, ctx["cavitation"], ctx["p0"], F, self.nvec, G)
+            if friction:
+                parts = self._friction_partials(ctx, p, th)
+                K.reduced_rhs(parts[0], self.prim, self.phia, self.phib, fixed, ctx["cavitation"], ctx["p0"],
+                              parts[1], G[:, 4])
             W = self._adjoint(ctx, lu, G)
             T = np.empty((4, 8))
-            K.adjoint_tangent(W, Jhr, self.indptr, self.indices, fixed, F, th, self.dhr_dq, self.nvec, area,
+            W4 = np.ascontiguousarray(W[:, :4]) if friction else W
+            K.adjoint_tangent(W4, Jhr, self.indptr, self.indices, fixed, F, th, self.dhr_dq, self.nvec, area,
                               ctx["r0"], T)
-            return T[:, :4].copy(), T[:, 4:].copy()
+            extra = self._friction_tangent(ctx, p, th, W, Jhr, parts) if friction else None
+            return T[:, :4].copy(), T[:, 4:].copy(), extra
         Mhr = sp.csc_matrix((Jhr, self.indices, self.indptr), shape=(n, n))
         dR = np.empty((n, 8))
         dR[:, :4] = Mhr @ self.dhr_dq
@@ -728,7 +749,43 @@ class _Film:
         # generalised force directions: d(Fx, Fy, Mx, My)/d(p + p_b)_k
         nvec = np.column_stack([self.sa, -self.ca, self.zz * self.ca, self.zz * self.sa]) * area
         T = nvec.T @ Y
-        return T[:, :4].copy(), T[:, 4:].copy()
+        return T[:, :4].copy(), T[:, 4:].copy(), None
+
+    def _friction_partials(self, ctx, p, th):
+        """The journal friction torque's partial derivatives at the converged film (film.friction_derivatives):
+        (d/dp, d/dtheta, d/dh_rigid per cell, d/d omega_journal)."""
+        b = self.b
+        gp, gth, ghr = np.empty(self.n), np.empty(self.n), np.empty(self.n)
+        dw = K.friction_derivatives(p, th, self.F, self.nz, self.nt, self.ds, self.dz, self.radius,
+                                    self.radius * ctx["omega_j"], self.radius * ctx["omega_s"], b.roughness,
+                                    b.boundary_friction, self.lub_params, self.sfw, self.tau_l0, self.gamma_l,
+                                    self.n_l, gp, gth, ghr)
+        return gp, gth, ghr, dw
+
+    def _friction_tangent(self, ctx, p, th, W, Jhr, parts):
+        """Friction-torque row d Tf/d(q, qd) and spin column d(F, M, Tf)/d omega_journal from the adjoint W (n, 5)
+        (columns: Fx, Fy, Mx, My, Tf). The residual's spin derivative dR/d omega_journal at the fixed film is a
+        central difference of film.residual in the Couette and shear-flow speeds, exact because the residual is
+        linear in them for a fixed upwind direction."""
+        b = self.b
+        gp, gth, ghr, dw = parts
+        row = np.empty(8)
+        K.adjoint_row(np.ascontiguousarray(W[:, 4]), Jhr, self.indptr, self.indices, ctx["fixed"], self.F, th,
+                      self.dhr_dq, self.ds * self.dz, ctx["r0"], ghr, row)
+        dom = 1e-3 * max(abs(ctx["omega_j"]), 1.0)
+        dR = []
+        for sgn in (1.0, -1.0):
+            um = 0.5 * self.radius * (ctx["omega_j"] + sgn * dom + ctx["omega_s"])
+            ud = 0.5 * self.radius * (ctx["omega_j"] + sgn * dom - ctx["omega_s"]) if self.sfw != 0.0 else 0.0
+            R = np.empty(self.n)
+            K.residual(p, th, self.F, self.nb, self.nz, self.ds, self.dz, um, ctx["inv_dt"], ctx["rt_old"],
+                       b.ambient_pressure, self.sealed, R, ud)
+            dR.append(R)
+        dR_dw = (dR[0] - dR[1]) / (2.0 * dom)
+        dR_dw[ctx["fixed"]] = 0.0
+        spin = -(W.T @ dR_dw) / ctx["r0"]
+        spin[4] += dw
+        return row[:4].copy(), row[4:].copy(), spin
 
     def _gap_response(self, ctx, p, th, lu):
         """Function du (n, m) -> d(p + p_b) (n, m): the converged film's load response to a gap change."""
@@ -783,6 +840,13 @@ class _Film:
                 break
             u = u + du
         raise ConvergenceError("dense-compliance coupling did not converge", state=self._state(ctx, p, th))
+
+
+def _copy_friction_tangent(res, keep):
+    """Own copies of the friction-tangent arrays of a result (or None when they were not asked for)."""
+    for name in ("friction_stiffness", "friction_damping", "spin_derivative"):
+        v = getattr(res, name)
+        setattr(res, name, v.copy() if (keep and v is not None) else None)
 
 
 def _check_state(name, v):
@@ -849,7 +913,7 @@ class FilmSolver:
         self.n_cached = 0      # evaluations answered from it
 
     def evaluate(self, x, y, vx, vy, omega_journal, dt=None, omega_shell=0.0, tilt=(0.0, 0.0),
-                 tilt_rate=(0.0, 0.0), *, tangent=True, fields=False) -> EvaluationResult:
+                 tilt_rate=(0.0, 0.0), *, tangent=True, fields=False, friction_tangent=False) -> EvaluationResult:
         """Solve the film for a trial state.
 
         Parameters
@@ -866,6 +930,10 @@ class FilmSolver:
             Journal tilt about the block's x and y axes (rad) and its rate (rad/s).
         tangent, fields : bool
             Compute the 4x4 stiffness/damping tangent; return the fields.
+        friction_tangent : bool
+            Also the friction-torque row and the spin column (``friction_stiffness``, ``friction_damping``,
+            ``spin_derivative`` of :class:`EvaluationResult`; implies the force tangent, from the same adjoint).
+            Not available with a dense ``Bearing.compliance`` (the fields stay None).
         """
         q = np.array([check_range("x", x, unit="m"), check_range("y", y, unit="m"),
                       *_check_state("tilt", tilt)])
@@ -883,8 +951,10 @@ class FilmSolver:
         key = (q.tobytes(), qd.tobytes(), wj, ws, inv_dt)
         refs = (self._rt_old, self._u_old, film.lub_params, film.u_dense, self._has_history)
         hit = self._cached
+        tangent = bool(tangent or friction_tangent)
         if (hit is not None and hit[0] == key and all(a is b for a, b in zip(hit[1], refs))
-                and (hit[2].stiffness is not None or not tangent) and (hit[2].fields is not None or not fields)):
+                and (hit[2].stiffness is not None or not tangent) and (hit[2].fields is not None or not fields)
+                and (hit[2].spin_derivative is not None or not friction_tangent or film.Cd is not None)):
             res = dataclasses.replace(hit[2], force=hit[2].force.copy(), moment=hit[2].moment.copy(),
                                       fluid_force=hit[2].fluid_force.copy(),
                                       asperity_force=hit[2].asperity_force.copy())
@@ -892,6 +962,7 @@ class FilmSolver:
                 res.stiffness, res.damping = res.stiffness.copy(), res.damping.copy()
             else:
                 res.stiffness = res.damping = None
+            _copy_friction_tangent(res, friction_tangent)
             if fields:
                 res.fields = {k: v.copy() for k, v in res.fields.items()}
             else:
@@ -913,11 +984,14 @@ class FilmSolver:
         self._since_commit += 1
         self._last_dt = dt
         p, th, lu, it, edge = film.solve_elastic(ctx, p_start, th_start)
-        res = film.outputs(ctx, p, th, lu, it, edge, tangent=tangent, fields=fields)
+        res = film.outputs(ctx, p, th, lu, it, edge, tangent=tangent, fields=fields,
+                           friction_tangent=friction_tangent)
         vals = [res.force, res.moment, (res.friction_torque, res.friction_torque_shell, res.min_film_thickness,
                                          res.supply_flow, res.side_flow)]
         if tangent:
             vals += [res.stiffness.ravel(), res.damping.ravel()]
+        if res.spin_derivative is not None:
+            vals += [res.friction_stiffness, res.friction_damping, res.spin_derivative]
         if not np.isfinite(np.concatenate(vals)).all():   # never hand a NaN to the caller
             raise ConvergenceError("film outputs are not finite", state=film._state(ctx, p, th))
         self._p, self._th = p, th
@@ -926,6 +1000,7 @@ class FilmSolver:
                                    fluid_force=res.fluid_force.copy(), asperity_force=res.asperity_force.copy())
         if tangent:
             kept.stiffness, kept.damping = res.stiffness.copy(), res.damping.copy()
+        _copy_friction_tangent(kept, True)
         if fields:
             kept.fields = {k: v.copy() for k, v in res.fields.items()}
         self._cached = (key, (self._rt_old, self._u_old, film.lub_params, film.u_dense, self._has_history), kept)

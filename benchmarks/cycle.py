@@ -150,7 +150,7 @@ def main():
           f"{grid[0]}x{grid[1]}, step {args.step_deg:g} deg, tangent every {law.tangent_every} steps, Newton "
           f"tolerance {integ.settings.timeIntegration.newton.absoluteTolerance:g} N, linear solver "
           f"{integ.settings.linearSolver.solverType}, friction tangent {'on' if law.friction_tangent else 'off'}, "
-          f"film processes {1 + law.film_processes} (CPU below: both)")
+          f"film processes {'2 (MB2, MB4 in the second; CPU and memory: both)' if law.film_processes else '1'}")
     if failed:
         print(f"  FAILED after {done_deg:.0f} deg: {failed}")
     print(f"  measured {done_deg:g} deg: {wall:.1f} s wall, {cpu:.1f} s CPU, {steps} steps "

@@ -191,7 +191,7 @@ def test_mixed_lubrication_static_pivots_accurate(monkeypatch):
     assert worst < 1e-10
 
 
-@pytest.mark.parametrize("m", [4, 3])
+@pytest.mark.parametrize("m", [4, 5, 3])
 def test_transposed_residual_and_solve_match_scipy(m):
     """transposed_residual (G - A^T W, largest column-relative residual; the 4-column kernel of the tangent's
     adjoint and the general one) and solve_transposed against SciPy on the 90x24 pattern."""

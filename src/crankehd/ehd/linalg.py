@@ -420,6 +420,42 @@ def _lu_solve_transposed4(Fp, Fi, Fd, F, perm, B):
 
 
 @njit(cache=True)
+def _lu_solve_transposed5(Fp, Fi, Fd, F, perm, B):
+    """:func:`_lu_solve_columns_transposed` for exactly 5 columns (the adjoint with the friction torque)."""
+    n = B.shape[0]
+    Y = np.empty((n, 5))
+    for j in range(n):
+        for c in range(5):
+            Y[j, c] = B[perm[j], c]
+    for j in range(n):
+        a0, a1, a2, a3, a4 = Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3], Y[j, 4]
+        for p in range(Fp[j], Fd[j]):
+            i = Fi[p]
+            f = F[p]
+            a0 -= f * Y[i, 0]
+            a1 -= f * Y[i, 1]
+            a2 -= f * Y[i, 2]
+            a3 -= f * Y[i, 3]
+            a4 -= f * Y[i, 4]
+        inv = 1.0 / F[Fd[j]]
+        Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3], Y[j, 4] = a0 * inv, a1 * inv, a2 * inv, a3 * inv, a4 * inv
+    for j in range(n - 1, -1, -1):
+        a0, a1, a2, a3, a4 = Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3], Y[j, 4]
+        for p in range(Fd[j] + 1, Fp[j + 1]):
+            i = Fi[p]
+            f = F[p]
+            a0 -= f * Y[i, 0]
+            a1 -= f * Y[i, 1]
+            a2 -= f * Y[i, 2]
+            a3 -= f * Y[i, 3]
+            a4 -= f * Y[i, 4]
+        Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3], Y[j, 4] = a0, a1, a2, a3, a4
+    for j in range(n):
+        for c in range(5):
+            B[perm[j], c] = Y[j, c]
+
+
+@njit(cache=True)
 def _lu_solve_columns_transposed(Fp, Fi, Fd, F, perm, B):
     """Solve A^T X = B for all columns of the C-ordered (n, m) array B (overwritten by X).
 
@@ -428,6 +464,9 @@ def _lu_solve_columns_transposed(Fp, Fi, Fd, F, perm, B):
     n, m = B.shape
     if m == 4:
         _lu_solve_transposed4(Fp, Fi, Fd, F, perm, B)
+        return
+    if m == 5:
+        _lu_solve_transposed5(Fp, Fi, Fd, F, perm, B)
         return
     Y = np.empty((n, m))
     for j in range(n):

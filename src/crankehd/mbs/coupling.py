@@ -10,7 +10,8 @@ Two laws share one interface (``install(model)``, ``journal_states(t)``, ``beari
   (``stiffness = -dF/dq``, ``damping = -dF/dv``, so the C++ Jacobian sees the film) and its ``offset`` so
   that the linear law gives exactly the EHD force and moment at that iterate; a torque load on the journal
   carries the friction torque. The numerical Jacobian then never calls Python. Accepted steps are committed to
-  the films in a post-step function (``FilmSolver.commit``).
+  the films in a post-step function (``FilmSolver.commit``). With ``film_processes=1`` the films of MB2 and MB4
+  are solved in a second process (:class:`FilmProcess`) at the same time as the others.
 
 Connector quantities (marker 0 = shell on ground, so all are in the block frame): displacement u (journal centre
 minus shell centre), Tait-Bryan rotation theta (theta_x, theta_y = journal tilt about x and y for small tilts;

@@ -321,9 +321,11 @@ class EHDBearings(_BearingLaw):
         None: no check. An accepted step beyond it raises :class:`ConvergenceError` naming the bearing.
     film_processes : int
         0 (default): all films in this process. 1: the films of MB2 and MB4 in a second process
-        (:class:`FilmProcess`), solved at the same time as the others (results identical; the film solves are
-        ~80 % of a flexible 90x24 cycle, so on two free cores this cuts the wall time by about a third; the
-        second process adds its own memory, ~0.3 GB). Call :meth:`close` (or drop the object) to end it.
+        (:class:`FilmProcess`), solved at the same time as the others (results identical). It pays only on a
+        free second core: the film solves are ~75 % of the flexible 90x24 cycle's CPU time, so the estimate is
+        a third less wall time; measured on the shared 2-core machine at load 4-5 it was slower (146 s vs
+        125 s per cycle, 100 s vs 84 s CPU with both processes). The second process adds ~0.3 GB. Call
+        :meth:`close` (or drop the object) to end it.
     """
 
     def __init__(self, solvers, *, tangent_every=4, slow_newton=4, tangent_move=0.01, friction_tangent=False,

@@ -1,10 +1,10 @@
 """The analytic friction-torque row and spin column of FilmSolver.evaluate(friction_tangent=True) against central
 finite differences of fully converged solves (the reference the force tangent is checked against too, issue 3:
-better than 1e-6 relative). Steps: positions 1e-9 m as a multibody Jacobian, tilts 1e-7 rad, journal speed
-1e-2 rad/s (truncation error of the central difference below 1e-8 relative); velocities 1e-7 m/s and tilt rates
-1e-5 rad/s: in the piezoviscous quasi-steady state a cell near the cavitation boundary makes d Tf / d vx curve so
-fast that 1e-6 m/s left a truncation error of 2e-5, 1e-7 m/s 2e-7 (steps 1e-4..1e-7 converge to the analytic
-value)."""
+better than 1e-6 relative). Steps, chosen by their measured convergence to the analytic value (steps 10x larger,
+equal, 10x smaller): positions 3e-10 m and tilts 3e-8 rad (in the rough lined bearing d Tf / d y curves so fast
+that 1e-9 m, the force tangent's step, left a truncation error of 8e-7 relative), journal speed 1e-2 rad/s,
+velocities 1e-7 m/s and tilt rates 1e-5 rad/s (in the piezoviscous quasi-steady state a cell near the cavitation
+boundary made 1e-6 m/s leave 2e-5, 1e-7 m/s 2e-7)."""
 
 import math
 
@@ -16,7 +16,7 @@ from crankehd.ehd.contact import composite_modulus, greenwood_tripp_K
 
 D, C, L = 0.080, 42.5e-6, 0.030
 OMEGA = 1600 * 2 * math.pi / 60
-STEPS = {"x": 1e-9, "y": 1e-9, "tilt0": 1e-7, "tilt1": 1e-7, "vx": 1e-7, "vy": 1e-7, "rate0": 1e-5,
+STEPS = {"x": 3e-10, "y": 3e-10, "tilt0": 3e-8, "tilt1": 3e-8, "vx": 1e-7, "vy": 1e-7, "rate0": 1e-5,
          "rate1": 1e-5, "omega_journal": 1e-2}
 
 

@@ -239,101 +239,100 @@ def assemble(p, theta, F, dbase, mode_p, nb, pos, nz, ds, dz, um, inv_dt, rt_old
     cfa = ds / dz
     edge = 0.0
     dsf = F_SF_DP if dbase == D_P else F_SF_DHR
-    for i in range(n // nz):
-        for j in range(nz):
-            k = i * nz + j
-            gP = F[F_G, k]
-            dgP = F[dbase + 1, k]
-            # ---- east face (k -> q) ----
-            q = nb[k, 2]
-            gQ = F[F_G, q]
-            dgQ = F[dbase + 1, q]
-            gf = 0.5 * (gP + gQ)
-            dpq = p[q] - p[k]
-            flux = -gf * dpq * cfc
-            dfP = -0.5 * dgP * dpq * cfc
-            dfQ = -0.5 * dgQ * dpq * cfc
-            if mode_p:
-                dfP += gf * cfc
-                dfQ -= gf * cfc
-            hf = 0.5 * (F[F_HT, k] + F[F_HT, q])
-            if ud != 0.0:     # shear flow sigma phi_s at the face (the caller passes ud = 0 for equal roughness)
-                sf = 0.5 * (F[F_SF, k] + F[F_SF, q])
-                up = k if um * hf + ud * sf >= 0.0 else q
-            else:
-                sf = 0.0
-                up = k if um >= 0.0 else q
-            rt = F[F_RHO, up] * theta[up]
-            flux += um * dz * hf * rt
-            dfP += um * dz * 0.5 * F[dbase, k] * rt
-            dfQ += um * dz * 0.5 * F[dbase, q] * rt
-            drt = um * dz * hf * F[dbase + 2, up] * theta[up]
-            dth = um * dz * hf * F[F_RHO, up]
-            if ud != 0.0:
-                flux += ud * dz * sf * rt
-                dfP += ud * dz * 0.5 * F[dsf, k] * rt
-                dfQ += ud * dz * 0.5 * F[dsf, q] * rt
-                drt += ud * dz * sf * F[dbase + 2, up] * theta[up]
-                dth += ud * dz * sf * F[F_RHO, up]
+    for k in range(n):
+        j = k % nz
+        gP = F[F_G, k]
+        dgP = F[dbase + 1, k]
+        # ---- east face (k -> q) ----
+        q = nb[k, 2]
+        gQ = F[F_G, q]
+        dgQ = F[dbase + 1, q]
+        gf = 0.5 * (gP + gQ)
+        dpq = p[q] - p[k]
+        flux = -gf * dpq * cfc
+        dfP = -0.5 * dgP * dpq * cfc
+        dfQ = -0.5 * dgQ * dpq * cfc
+        if mode_p:
+            dfP += gf * cfc
+            dfQ -= gf * cfc
+        hf = 0.5 * (F[F_HT, k] + F[F_HT, q])
+        if ud != 0.0:     # shear flow sigma phi_s at the face (the caller passes ud = 0 for equal roughness)
+            sf = 0.5 * (F[F_SF, k] + F[F_SF, q])
+            up = k if um * hf + ud * sf >= 0.0 else q
+        else:
+            sf = 0.0
+            up = k if um >= 0.0 else q
+        rt = F[F_RHO, up] * theta[up]
+        flux += um * dz * hf * rt
+        dfP += um * dz * 0.5 * F[dbase, k] * rt
+        dfQ += um * dz * 0.5 * F[dbase, q] * rt
+        drt = um * dz * hf * F[dbase + 2, up] * theta[up]
+        dth = um * dz * hf * F[F_RHO, up]
+        if ud != 0.0:
+            flux += ud * dz * sf * rt
+            dfP += ud * dz * 0.5 * F[dsf, k] * rt
+            dfQ += ud * dz * 0.5 * F[dsf, q] * rt
+            drt += ud * dz * sf * F[dbase + 2, up] * theta[up]
+            dth += ud * dz * sf * F[F_RHO, up]
+        if up == k:
+            dfP += drt
+        else:
+            dfQ += drt
+        R[k] += flux
+        R[q] -= flux
+        J[pos[k, 0]] += dfP
+        J[pos[k, 2]] += dfQ
+        J[pos[q, 1]] -= dfP
+        J[pos[q, 0]] -= dfQ
+        if mode_p:
             if up == k:
-                dfP += drt
+                Jt[pos[k, 0]] += dth
+                Jt[pos[q, 1]] -= dth
             else:
-                dfQ += drt
-            R[k] += flux
-            R[q] -= flux
-            J[pos[k, 0]] += dfP
-            J[pos[k, 2]] += dfQ
-            J[pos[q, 1]] -= dfP
-            J[pos[q, 0]] -= dfQ
-            if mode_p:
-                if up == k:
-                    Jt[pos[k, 0]] += dth
-                    Jt[pos[q, 1]] -= dth
-                else:
-                    Jt[pos[k, 2]] += dth
-                    Jt[pos[q, 0]] -= dth
-            if not sealed:
-                # ---- north face (k -> k+1) ----
-                if j < nz - 1:
-                    q = k + 1
-                    gQ = F[F_G, q]
-                    dgQ = F[dbase + 1, q]
-                    gf = 0.5 * (gP + gQ)
-                    dpq = p[q] - p[k]
-                    flux = -gf * dpq * cfa
-                    dfP = -0.5 * dgP * dpq * cfa
-                    dfQ = -0.5 * dgQ * dpq * cfa
-                    if mode_p:
-                        dfP += gf * cfa
-                        dfQ -= gf * cfa
-                    R[k] += flux
-                    R[q] -= flux
-                    J[pos[k, 0]] += dfP
-                    J[pos[k, 4]] += dfQ
-                    J[pos[q, 3]] -= dfP
-                    J[pos[q, 0]] -= dfQ
-                # ---- edges at ambient pressure (half-cell distance) ----
-                if j == 0 or j == nz - 1:
-                    nfaces = 2.0 if nz == 1 else 1.0
-                    dpe = p[k] - p_amb
-                    flux = nfaces * gP * dpe * 2.0 * cfa
-                    dfl = nfaces * dgP * dpe * 2.0 * cfa
-                    if mode_p:
-                        dfl += nfaces * gP * 2.0 * cfa
-                    R[k] += flux
-                    J[pos[k, 0]] += dfl
-                    edge += flux
-            # ---- accumulation ----
-            th = theta[k]
-            rho = F[F_RHO, k]
-            rtk = rho * th
-            hT = F[F_HT, k]
-            R[k] += area * (rtk * F[F_HD, k] + hT * (rtk - rt_old[k]) * inv_dt)
-            J[pos[k, 0]] += area * (F[dbase + 2, k] * th * F[F_HD, k] + rtk * F[dbase + 3, k]
-                                    + F[dbase, k] * (rtk - rt_old[k]) * inv_dt
-                                    + hT * F[dbase + 2, k] * th * inv_dt)
-            if mode_p:
-                Jt[pos[k, 0]] += area * (rho * F[F_HD, k] + hT * rho * inv_dt)
+                Jt[pos[k, 2]] += dth
+                Jt[pos[q, 0]] -= dth
+        if not sealed:
+            # ---- north face (k -> k+1) ----
+            if j < nz - 1:
+                q = k + 1
+                gQ = F[F_G, q]
+                dgQ = F[dbase + 1, q]
+                gf = 0.5 * (gP + gQ)
+                dpq = p[q] - p[k]
+                flux = -gf * dpq * cfa
+                dfP = -0.5 * dgP * dpq * cfa
+                dfQ = -0.5 * dgQ * dpq * cfa
+                if mode_p:
+                    dfP += gf * cfa
+                    dfQ -= gf * cfa
+                R[k] += flux
+                R[q] -= flux
+                J[pos[k, 0]] += dfP
+                J[pos[k, 4]] += dfQ
+                J[pos[q, 3]] -= dfP
+                J[pos[q, 0]] -= dfQ
+            # ---- edges at ambient pressure (half-cell distance) ----
+            if j == 0 or j == nz - 1:
+                nfaces = 2.0 if nz == 1 else 1.0
+                dpe = p[k] - p_amb
+                flux = nfaces * gP * dpe * 2.0 * cfa
+                dfl = nfaces * dgP * dpe * 2.0 * cfa
+                if mode_p:
+                    dfl += nfaces * gP * 2.0 * cfa
+                R[k] += flux
+                J[pos[k, 0]] += dfl
+                edge += flux
+        # ---- accumulation ----
+        th = theta[k]
+        rho = F[F_RHO, k]
+        rtk = rho * th
+        hT = F[F_HT, k]
+        R[k] += area * (rtk * F[F_HD, k] + hT * (rtk - rt_old[k]) * inv_dt)
+        J[pos[k, 0]] += area * (F[dbase + 2, k] * th * F[F_HD, k] + rtk * F[dbase + 3, k]
+                                + F[dbase, k] * (rtk - rt_old[k]) * inv_dt
+                                + hT * F[dbase + 2, k] * th * inv_dt)
+        if mode_p:
+            Jt[pos[k, 0]] += area * (rho * F[F_HD, k] + hT * rho * inv_dt)
     return edge
 
 

@@ -81,7 +81,9 @@ REFRESH_CONTRACTION = 0.05
 #: made: cells that crossed the cavitation boundary. Measured on the benchmark orbit: between the trial states of
 #: one step the median is 0 such cells, the 90th percentile 2-4 and the largest 14; a changed cell the LU does not
 #: know stalled the chord (the step stopped shrinking) and cost a refactorisation. Each new cell costs two solves
-#: (about 0.1 ms at 90x24), so more than SMW_MAX_CELLS of them are left to a refactorisation (0.8 ms).
+#: (about 0.1 ms at 90x24): with more than SMW_MAX_CELLS of them (far from the solution: the first trial of a
+#: step changes ~30) a chord step goes uncorrected and the stall test decides on a refactorisation (0.8 ms); the
+#: tangent's refinement then factorises the converged matrix.
 SMW_TOL = 1e-6
 SMW_MAX_CELLS = 8
 #: sparse LU of the reduced matrix: "numba" (fixed-pattern static-pivot LU of :mod:`crankehd.ehd.linalg`, SuperLU

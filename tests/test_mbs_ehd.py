@@ -230,3 +230,28 @@ def test_film_process_gives_the_same_films(engine):
                                    [e.min_film_thickness for e in a.evaluations], rtol=1e-12)
     for k in serial_maps:
         np.testing.assert_allclose(parallel_maps[k], serial_maps[k], rtol=1e-12, atol=1e-6)
+
+
+def test_analytic_friction_row_matches_finite_differences(engine):
+    """The connector's friction-torque row and spin column from the film's analytic derivatives
+    (EHDBearings._analytic_friction_tangent) against forward differences of the film (_friction_tangent,
+    the reference: 9 film solves); within 0.5 % of each row's largest entry (forward-difference truncation;
+    measured 5e-4)."""
+    law = _ehd(engine)
+    law.base_k = [np.zeros((6, 6)) for _ in law.solvers]
+    law.base_d = [np.zeros((6, 6)) for _ in law.solvers]
+    solver = law.solvers[1]
+    c = solver.bearing.radial_clearance
+    spin = 167.0
+    args = (0.3 * c, -0.6 * c, 2e-3, -4e-3, spin, None, 0.0, (2e-5, -1e-5), (1e-3, 5e-4))
+    res = solver.evaluate(*args, tangent=True, friction_tangent=True)
+    rows = {}
+    for name, fill in (("analytic", lambda: law._analytic_friction_tangent(1, res, spin)),
+                       ("fd", lambda: law._friction_tangent(1, args, res))):
+        law.K[1], law.D[1] = law._tangent(1, res, spin)
+        fill()
+        rows[name] = (law.K[1][5].copy(), law.D[1][5].copy(), law.D[1][:, 5].copy())
+    for a, f in zip(rows["analytic"], rows["fd"]):
+        scale = np.abs(f).max()
+        assert scale > 0.0
+        np.testing.assert_allclose(a, f, rtol=0.0, atol=0.005 * scale)

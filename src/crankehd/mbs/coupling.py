@@ -314,8 +314,9 @@ class EHDBearings(_BearingLaw):
         Also recompute a bearing's tangent when its journal moved by more than this many radial clearances
         (or its velocity by as much per step) since the tangent was taken, > 0.
     friction_tangent : bool
-        Add the friction-torque row and the spin column to the connector tangent by finite differences
-        (:meth:`_friction_tangent`; 9 more film solves per tangent). For the flexible crankshaft.
+        Add the friction-torque row and the spin column to the connector tangent: the film's analytic ones
+        (``evaluate(..., friction_tangent=True)``, :meth:`_analytic_friction_tangent`), or by finite differences
+        where the film has none (:meth:`_friction_tangent`; 9 more film solves per tangent).
     max_friction_coefficient : float or None
         Plausibility bound of every accepted film's friction torque (:func:`friction_torque_bound`), in (0, 10];
         None: no check. An accepted step beyond it raises :class:`ConvergenceError` naming the bearing.
@@ -435,12 +436,13 @@ class EHDBearings(_BearingLaw):
         """Solve every bearing's film for its ``plan`` entry and apply the results; returns the film time (s)."""
         ehd = 0.0
         if self.remote:  # the film process solves its bearings while this one solves the others
-            self.process.submit("evaluate", [(i, plan[i][6], {"tangent": plan[i][5]}) for i in self.remote])
+            self.process.submit("evaluate", [(i, plan[i][6], self._evaluate_options(plan[i][5]))
+                                             for i in self.remote])
         for i, state in enumerate(plan):
             if i in self.remote:
                 continue
             s = time.perf_counter()
-            res = self.solvers[i].evaluate(*state[6], tangent=state[5])
+            res = self.solvers[i].evaluate(*state[6], **self._evaluate_options(state[5]))
             ehd += time.perf_counter() - s
             ehd += self._apply(i, t, res, state, dt)
         if self.remote:
@@ -450,6 +452,12 @@ class EHDBearings(_BearingLaw):
             for i, res in zip(self.remote, remote):
                 ehd += self._apply(i, t, res, plan[i], dt)
         return ehd
+
+    def _evaluate_options(self, tangent):
+        # the film's analytic friction row and spin column come from the same adjoint as its tangent
+        if tangent and self.friction_tangent:
+            return {"tangent": True, "friction_tangent": True}
+        return {"tangent": tangent}
 
     def _apply(self, i, t, res, state, dt):
         """Take bearing ``i``'s film result ``res`` at ``state`` = (u, theta, v, w, rates, tangent, args): set the
@@ -470,7 +478,9 @@ class EHDBearings(_BearingLaw):
             self.tangents += 1
             self.tangent_state[i] = (u[:2].copy(), v[:2].copy(), dt)
             self.K[i], self.D[i] = self._tangent(i, res, w[2])
-            if self.friction_tangent:
+            if self.friction_tangent and getattr(res, "spin_derivative", None) is not None:
+                self._analytic_friction_tangent(i, res, w[2])
+            elif self.friction_tangent:  # a film without the analytic row (dense lining compliance)
                 ehd += self._friction_tangent(i, args, res)  # its film solves count as EHD time
             mbs.SetObjectParameter(c, "stiffness", self.K[i])
             mbs.SetObjectParameter(c, "damping", self.D[i])
@@ -497,6 +507,19 @@ class EHDBearings(_BearingLaw):
         mbs.SetLoadParameter(self.force_loads[i], "loadVector", extra[:3].tolist())
         mbs.SetLoadParameter(self.torque_loads[i], "loadVector", extra[3:].tolist())
         return ehd
+
+    def _analytic_friction_tangent(self, i, res, spin):
+        """Friction-torque row and spin column of the connector law (row/column 5) from the film's own
+        derivatives (``EvaluationResult.friction_stiffness``, ``friction_damping``, ``spin_derivative``): the
+        same entries as :meth:`_friction_tangent`, without its 9 extra film solves."""
+        K, D = self.K[i], self.D[i]
+        spin_d = np.asarray(res.spin_derivative, dtype=float)
+        D[5, 5] = -spin_d[4]
+        D[TANGENT_IDX, 5] = -spin_d[:4]
+        K[5, TANGENT_IDX] = -np.asarray(res.friction_stiffness, dtype=float)
+        D[5, TANGENT_IDX] = -np.asarray(res.friction_damping, dtype=float)
+        K[5, 3] += spin * D[5, 4]  # the tilts also act through the axis rates (see _tangent)
+        K[5, 4] -= spin * D[5, 3]
 
     def _friction_tangent(self, i, args, res):
         """Derivatives of the friction torque (row 5 of the connector law) and of the film force and moment with

@@ -148,7 +148,7 @@ def test_low_rank_correction_solves_the_changed_matrix():
     ap1, at1 = _coefficients(film, ctx)
     A1 = sp.csc_matrix((_reduced_values(film, ctx, J0, Jt0, ap1, at1), film.indices, film.indptr),
                        shape=(film.n, film.n))
-    cells, dap, dat = np.empty(8, np.int64), np.empty(8), np.empty(8)
+    cells, dap, dat = (np.empty(S.SMW_MAX_CELLS, np.int64), np.empty(S.SMW_MAX_CELLS), np.empty(S.SMW_MAX_CELLS))
     k = K.changed_columns(film.prim, film.phia, film.phib, ctx["fixed"], True, ctx["p0"], ctx["r0"], ap0, at0,
                           S.SMW_TOL, cells, dap, dat)
     assert k == 6 and set(cells[:k]) == set(chosen)

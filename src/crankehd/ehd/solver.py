@@ -83,9 +83,11 @@ REFRESH_CONTRACTION = 0.05
 #: know stalled the chord (the step stopped shrinking) and cost a refactorisation. Each new cell costs two solves
 #: (about 0.1 ms at 90x24): with more than SMW_MAX_CELLS of them (far from the solution: the first trial of a
 #: step changes ~30) a chord step goes uncorrected and the stall test decides on a refactorisation (0.8 ms); the
-#: tangent's refinement then factorises the converged matrix.
+#: tangent's refinement then factorises the converged matrix. Measured on the benchmark orbit (CPU time, load
+#: 3.4 on 2 cores): 12 cells 0.47 factorisations per evaluate without the tangent, mean 1.93-2.04 ms; 8 cells
+#: 0.56, 1.99-2.06 ms; 4 cells 0.78, 2.2-3.1 ms; 16 cells 0.41 but 2.9 ms (the cells' solves cost more).
 SMW_TOL = 1e-6
-SMW_MAX_CELLS = 8
+SMW_MAX_CELLS = 12
 #: sparse LU of the reduced matrix: "numba" (fixed-pattern static-pivot LU of :mod:`crankehd.ehd.linalg`, SuperLU
 #: fallback on a bad pivot) or "superlu" (SciPy's SuperLU, ordering and symbolic analysis at every factorisation)
 LINEAR_SOLVERS = ("numba", "superlu")

@@ -1,5 +1,6 @@
 """The engine parameter set: loading, provenance and validation errors."""
 
+import math
 import re
 import shutil
 
@@ -92,3 +93,19 @@ def test_engine_oil_carries_the_limiting_shear_stress(engine):
     expected = engine.oil.limiting_shear_stress_0 + engine.oil.limiting_shear_pressure_coefficient * p
     assert oil.limiting_shear_stress(p) == pytest.approx(expected, rel=1e-12)
     assert 0.03 <= engine.oil.limiting_shear_pressure_coefficient <= 0.10
+
+
+def test_housing_compliance_reaches_every_film_and_is_checked(engine, tmp_path):
+    """[main_bearings] housing_compliance_m_per_Pa: Love's (1929) half-space centre deflection of a uniformly loaded
+    square, w = 1.12 p s (1 - nu^2)/E, for the declared cast iron (120 GPa, 0.26) and s = 5 mm; it adds to the
+    lining's compliance in every bearing; a negative value names the field."""
+    from crankehd.analysis.bearing_setup import engine_bearings
+
+    c_h = engine.main_bearings.housing_compliance
+    assert c_h == pytest.approx(4 / math.pi * math.log(1 + math.sqrt(2)) * 5e-3 * (1 - 0.26 ** 2) / 120e9, rel=0.02)
+    bearings, _ = engine_bearings(engine, grid=(24, 9))
+    assert all(b.surface_compliance == pytest.approx(b.lining_compliance + c_h, rel=1e-15) for b in bearings)
+    path = _edited(tmp_path, "housing_compliance_m_per_Pa = { value = 4.4e-14",
+                   "housing_compliance_m_per_Pa = { value = -4.4e-14")
+    with pytest.raises(InputError, match=r"main_bearings\.housing_compliance_m_per_Pa = -4\.4e-14"):
+        load_engine(path)

@@ -67,3 +67,30 @@ def test_soft_lining_lowers_peak_pressure():
     rigid_gap = C + (b.position[0] * math.sin(soft.cell_angles()[k[0]])
                      - b.position[1] * math.cos(soft.cell_angles()[k[0]]))
     assert f["h"][k] - rigid_gap == pytest.approx(soft.lining_compliance * f["p"][k], rel=1e-9)
+
+
+def test_housing_compliance_adds_to_the_lining_in_the_film():
+    """The housing's Winkler compliance adds to the lining's: u = (C_lining + C_housing)(p + p_b) in every cell
+    (closed form of the column model), and a housing of the lining's compliance is the same bearing as a lining of
+    twice its thickness (u/p of the constrained layer is linear in t)."""
+    oil = Lubricant(viscosity=9.6e-3, density=850.0)
+    lined = dict(diameter=D, width=L, radial_clearance=C, grid=(60, 12), lining_thickness=0.3e-3,
+                 lining_modulus=70e9, lining_poisson=0.33)
+    c_lining = Bearing(**lined).lining_compliance
+    housed = Bearing(**lined, housing_compliance=c_lining)
+    assert housed.surface_compliance == pytest.approx(2.0 * c_lining, rel=1e-15)
+    thick = Bearing(**{**lined, "lining_thickness": 0.6e-3})
+    a = steady_state(housed, oil, 0.95, 1600, fields=True)
+    b = steady_state(thick, oil, 0.95, 1600)
+    assert a.load == pytest.approx(b.load, rel=1e-9) and a.max_pressure == pytest.approx(b.max_pressure, rel=1e-9)
+    f = a.evaluation.fields
+    ang = housed.cell_angles()[:, None]
+    rigid_gap = C + a.position[0] * np.sin(ang) - a.position[1] * np.cos(ang)
+    u = f["h"] - rigid_gap
+    np.testing.assert_allclose(u, housed.surface_compliance * (f["p"] + f["asperity_pressure"]), rtol=1e-9,
+                               atol=1e-9 * float(np.max(np.abs(u))))
+    # a softer housing lowers the peak film pressure of the same journal position
+    soft = steady_state(Bearing(**lined, housing_compliance=15 * c_lining), oil, 0.95, 1600)
+    assert soft.max_pressure < a.max_pressure
+    with pytest.raises(InputError, match="housing_compliance"):
+        Bearing(**lined, housing_compliance=-1e-14)

@@ -156,6 +156,7 @@ class MainBearings:
     positions: tuple[float, ...]  # axial position of each centre plane (m), MB1 at z = 0
     edge_relief_depth: float = 0.0   # m, radial bore relief at each shell edge (0: cylindrical bore)
     edge_relief_length: float = 0.0  # m, axial length from each edge over which the relief runs out
+    housing_compliance: float = 0.0  # m/Pa, equivalent Winkler compliance of shell back + housing (0: rigid)
 
     @property
     def composite_roughness(self) -> float:
@@ -329,7 +330,8 @@ def _main_bearings(t: ParameterTable, pitch: float) -> MainBearings:
         roughness_orientation_gamma=t.number("roughness_orientation_gamma", 0.1, 1.0),
         positions=tuple(i * pitch for i in range(count)),
         edge_relief_depth=t.optional_number("shell_edge_relief_depth_m", 0.0, 50e-6, "m") or 0.0,
-        edge_relief_length=t.optional_number("shell_edge_relief_length_m", 1e-4, 0.05, "m") or 0.0)
+        edge_relief_length=t.optional_number("shell_edge_relief_length_m", 1e-4, 0.05, "m") or 0.0,
+        housing_compliance=t.optional_number("housing_compliance_m_per_Pa", 0.0, 1e-11, "m/Pa") or 0.0)
     if mb.edge_relief_depth > 0.0:
         if mb.edge_relief_length <= 0.0:
             raise InputError(f"{t.where}.shell_edge_relief_depth_m = {mb.edge_relief_depth:g} m needs "

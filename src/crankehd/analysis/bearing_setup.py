@@ -49,7 +49,8 @@ def engine_bearings(engine, *, viscosity=None, radial_clearance=None, grid=None,
     Greenwood-Tripp K and area coefficient from ``summit_density_product`` and ``sigma_over_beta``
     (:func:`crankehd.ehd.contact.greenwood_tripp_K`) with E* of the crankshaft steel against the lining
     (:func:`crankehd.ehd.contact.composite_modulus`); boundary friction coefficient; the lining (thickness,
-    modulus, Poisson ratio) on a rigid housing; the shells' axial edge relief ``shell_edge_relief_depth_m`` over
+    modulus, Poisson ratio) on a housing of the equivalent compliance ``housing_compliance_m_per_Pa`` (0, a rigid
+    housing, if absent); the shells' axial edge relief ``shell_edge_relief_depth_m`` over
     ``shell_edge_relief_length_m`` (:func:`edge_relief_profile`, optional, none if absent).
     From ``[oil]``: the study's oil law (Roelands piezoviscosity and Dowson-Higginson density as flagged), with the
     viscosity ``viscosity_at_supply_Pa_s`` at the supply temperature, the density at the supply temperature from
@@ -91,7 +92,7 @@ def engine_bearings(engine, *, viscosity=None, radial_clearance=None, grid=None,
                   roughness_gamma=mb.roughness_orientation_gamma, asperity_k=k_load, composite_modulus=e_star,
                   asperity_area_coefficient=k_area, boundary_friction=mb.boundary_friction_coefficient,
                   lining_thickness=mb.lining_thickness, lining_modulus=mb.lining_youngs_modulus,
-                  lining_poisson=mb.lining_poissons_ratio)
+                  lining_poisson=mb.lining_poissons_ratio, housing_compliance=mb.housing_compliance)
     if grid is not None:
         common["grid"] = tuple(grid)
     depth = mb.edge_relief_depth if edge_relief_depth is None else check_range(

@@ -141,6 +141,14 @@ class Bearing:
         Bearing lining on a rigid housing (m, Pa, -). When thickness and modulus are given the shell deforms
         locally (Winkler): ``u = (p + p_b) t (1 + nu)(1 - 2 nu) / ((1 - nu) E)`` (the constrained-modulus
         compliance of a thin layer bonded to a rigid backing), solved inside the Reynolds Newton.
+    housing_compliance : float
+        Equivalent Winkler compliance of the shell's steel back and the housing behind the lining (m/Pa), >= 0,
+        default 0 (rigid housing): ``u += housing_compliance (p + p_b)`` per cell, added to the lining's
+        (:attr:`surface_compliance`). A column model of an elastic body: it sizes the deformation of one pressure
+        patch (e.g. from Love's half-space solution for a loaded square, ``w = 1.12 p s (1 - nu^2) / E`` at its
+        centre: Boussinesq's point load integrated over the square, Love 1929, Phil. Trans. R. Soc. A 228, 377;
+        Johnson 1985, "Contact Mechanics", ch. 3); being local it under-predicts the deformation of wide patches and
+        over-predicts it beside narrow ones. For a housing compliance matrix use ``compliance``.
     bore_profile : array or None
         Radial deviation of the bore from the circle (m, + = larger gap), shape (n_circ,) or (n_circ, n_axial)
         on the cell centres.
@@ -171,6 +179,7 @@ class Bearing:
     lining_thickness: float | None = None
     lining_modulus: float | None = None
     lining_poisson: float = 0.3
+    housing_compliance: float = 0.0
     bore_profile: object = field(default=None, compare=False)
     compliance: object = field(default=None, compare=False)
 
@@ -215,6 +224,7 @@ class Bearing:
             check_positive("Bearing.lining_thickness", self.lining_thickness, unit="m")
             check_positive("Bearing.lining_modulus", self.lining_modulus, unit="Pa")
             check_range("Bearing.lining_poisson", self.lining_poisson, 0.0, 0.5, high_inclusive=False)
+        check_range("Bearing.housing_compliance", self.housing_compliance, 0.0, 1e-11, unit="m/Pa")
         if self.bore_profile is not None:
             prof = np.asarray(self.bore_profile, dtype=float)
             if prof.ndim == 1:
@@ -320,6 +330,11 @@ class Bearing:
             return 0.0
         nu = self.lining_poisson
         return self.lining_thickness * (1 + nu) * (1 - 2 * nu) / ((1 - nu) * self.lining_modulus)
+
+    @property
+    def surface_compliance(self) -> float:
+        """Winkler compliance of the bearing surface (m/Pa): the lining's plus the housing's, 0 if rigid."""
+        return self.lining_compliance + float(self.housing_compliance)
 
     def compliance_array(self):
         """Dense compliance (n, n) in m/Pa, or None."""

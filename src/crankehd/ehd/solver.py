@@ -584,7 +584,7 @@ class _Film:
             hr_ctx, u_old_ctx = hr, u_old
         return {"hr": hr_ctx, "hr_rigid": hr, "u_old_total": u_old, "hr_dot": hr_dot, "um": um, "ud": ud, "p0": p0,
                 "p_crit": p_crit, "r0": r0, "inv_dt": float(inv_dt), "rt_old": rt_old, "u_old": u_old_ctx,
-                "winkler": b.lining_compliance, "fixed": fixed, "p_fix": p_fix,
+                "winkler": b.surface_compliance, "fixed": fixed, "p_fix": p_fix,
                 "cavitation": bool(cavitation), "omega_j": omega_j, "omega_s": omega_s}
 
     # --- outputs ------------------------------------------------------------------------------------------------

@@ -191,7 +191,7 @@ def test_mixed_lubrication_static_pivots_accurate(monkeypatch):
     assert worst < 1e-10
 
 
-@pytest.mark.parametrize("m", [4, 5, 3])
+@pytest.mark.parametrize("m", [4, 5, 3, 1, 2, 6, 17])
 def test_transposed_residual_and_solve_match_scipy(m):
     """transposed_residual (G - A^T W, largest column-relative residual; the 4-column kernel of the tangent's
     adjoint and the general one) and solve_transposed against SciPy on the 90x24 pattern."""
@@ -208,4 +208,4 @@ def test_transposed_residual_and_solve_match_scipy(m):
     assert rel == pytest.approx(max(np.abs(ref[:, k]).max() / np.abs(G[:, k]).max() for k in range(m)), rel=1e-14)
     lu = LA.FixedPatternSolver(90, 24, False, indptr, indices).factorize(vals)
     X = lu.solve_transposed(G)
-    assert rel_err(X, spla.spsolve(A.T.tocsc(), G)) < 1e-10
+    assert rel_err(X, spla.spsolve(A.T.tocsc(), G).reshape(n, m)) < 1e-10

@@ -420,6 +420,27 @@ def _lu_solve_transposed4(Fp, Fi, Fd, F, perm, B):
 
 
 @njit(cache=True)
+def _lu_solve_transposed1(Fp, Fi, Fd, F, perm, b):
+    """Solve A^T x = b for one column b (n,) (overwritten), as :func:`_lu_solve_columns_transposed`."""
+    n = b.shape[0]
+    y = np.empty(n)
+    for j in range(n):
+        y[j] = b[perm[j]]
+    for j in range(n):
+        acc = y[j]
+        for p in range(Fp[j], Fd[j]):
+            acc -= F[p] * y[Fi[p]]
+        y[j] = acc / F[Fd[j]]
+    for j in range(n - 1, -1, -1):
+        acc = y[j]
+        for p in range(Fd[j] + 1, Fp[j + 1]):
+            acc -= F[p] * y[Fi[p]]
+        y[j] = acc
+    for j in range(n):
+        b[perm[j]] = y[j]
+
+
+@njit(cache=True)
 def _lu_solve_transposed5(Fp, Fi, Fd, F, perm, B):
     """:func:`_lu_solve_columns_transposed` for exactly 5 columns (the adjoint with the friction torque)."""
     n = B.shape[0]
@@ -467,6 +488,31 @@ def _lu_solve_columns_transposed(Fp, Fi, Fd, F, perm, B):
         return
     if m == 5:
         _lu_solve_transposed5(Fp, Fi, Fd, F, perm, B)
+        return
+    if m <= 3:
+        # one column alone, 2-3 padded to 4: the register kernels are 2x faster than the general loop below
+        # (measured at 90x24: m = 1, 2, 3 took 152, 170, 193 us, the 1- and 4-column kernels 64 and 107 us;
+        # for m >= 6 blocks of 4 were no faster than the general loop)
+        c0 = 0
+        blk = np.zeros((n, 4))
+        while c0 < m:
+            w = min(4, m - c0)
+            if w == 1:
+                col = np.empty(n)
+                for j in range(n):
+                    col[j] = B[j, c0]
+                _lu_solve_transposed1(Fp, Fi, Fd, F, perm, col)
+                for j in range(n):
+                    B[j, c0] = col[j]
+            else:
+                for j in range(n):
+                    for c in range(4):
+                        blk[j, c] = B[j, c0 + c] if c < w else 0.0
+                _lu_solve_transposed4(Fp, Fi, Fd, F, perm, blk)
+                for j in range(n):
+                    for c in range(w):
+                        B[j, c0 + c] = blk[j, c]
+            c0 += w
         return
     Y = np.empty((n, m))
     for j in range(n):

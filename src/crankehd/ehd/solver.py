@@ -225,6 +225,7 @@ class _Film:
         self.smw_PT = np.zeros((SMW_MAX_CELLS, 2, n))
         self.smw_count = np.zeros(1, dtype=np.int64)
         self._smw_owner = None
+        self._q_owner, self._q_cols = None, {}    # the transposed correction's solves (_low_rank_transposed)
         prof = bearing.profile_array()
         if self.sealed:
             prof = prof.mean(axis=1, keepdims=True)
@@ -427,9 +428,17 @@ class _Film:
         if k == 0:
             return lambda X: _lu_solve_transposed(lu, X)
         n = self.n
-        V = np.zeros((n, k))
-        V[cells[:k], np.arange(k)] = 1.0
-        Q = _lu_solve_transposed(lu, V)
+        # Q's columns A0^-T e_c depend only on the factorisation and the cell: kept while the LU is (the next
+        # evaluations' tangents meet mostly the same changed cells)
+        if self._q_owner is not lu:
+            self._q_owner, self._q_cols = lu, {}
+        new = [c for c in cells[:k] if int(c) not in self._q_cols]
+        if new:
+            V = np.zeros((n, len(new)))
+            V[new, np.arange(len(new))] = 1.0
+            for c, col in zip(new, _lu_solve_transposed(lu, V).T):
+                self._q_cols[int(c)] = col.copy()
+        Q = np.column_stack([self._q_cols[int(c)] for c in cells[:k]])
         U = np.zeros((n, k))
         fixed = ctx["fixed"]
         for j, c in enumerate(cells[:k]):

@@ -162,14 +162,15 @@ def test_loaded_piezoviscous_film_capped_cell_by_cell():
 
 
 def test_deep_penetration_torque_is_bounded():
-    """(d) The engine bearing pushed 1.2 c into its shell (36x9, c = 32.5 um, shell turning): viscosity ~ 1e10
+    """(d) The engine bearing (its lining on a rigid housing) pushed 1.2 c into its shell (36x9, c = 32.5 um, shell
+    turning): viscosity ~ 1e10
     Pa s at ~ 2.8 GPa made the Newtonian torque 6e10 N m. With tau_L0 = 2 MPa, gamma_L = 0.08 the torque is finite
     and |T| <= (tau_L0 + gamma_L p_max) R A + |asperity torque|."""
     from crankehd.analysis.bearing_setup import engine_bearings
     from crankehd.config import load_engine
 
     bearings, engine_oil = engine_bearings(load_engine(), grid=(36, 9), radial_clearance=32.5e-6)
-    b0 = bearings[0]
+    b0 = dataclasses.replace(bearings[0], housing_compliance=0.0)   # the housing's compliance would relieve it
     oil = dataclasses.replace(engine_oil, limiting_shear_stress_0=None, limiting_shear_pressure_coefficient=0.0)
     lim = dataclasses.replace(oil, limiting_shear_stress_0=2e6, limiting_shear_pressure_coefficient=0.08)
     state = (0.0, -1.2 * 32.5e-6, 0.0, 0.0, 83.78)

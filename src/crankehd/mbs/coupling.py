@@ -324,8 +324,9 @@ class EHDBearings(_BearingLaw):
         0 (default): all films in this process. 1: the films of MB2 and MB4 in a second process
         (:class:`FilmProcess`), solved at the same time as the others (results identical). It pays only on a
         free second core: the film solves are ~75 % of the flexible 90x24 cycle's CPU time, so the estimate is
-        a third less wall time; measured on the shared 2-core machine at load 4-5 it was slower (146 s vs
-        125 s per cycle, 100 s vs 84 s CPU with both processes). The second process adds ~0.3 GB. Call
+        a third less wall time; measured on the shared 2-core machine at load 4.3-5 (A/B/A/B on one frozen
+        tree, 200 deg of the 90x24 cycle): 102.6 and 113.5 s per cycle against 106.2 and 118.6 s serial, CPU
+        (both processes) 91.9 and 77.9 s against 75.5 and 77.6 s. The second process adds ~0.3 GB. Call
         :meth:`close` (or drop the object) to end it.
     """
 

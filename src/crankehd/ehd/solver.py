@@ -226,6 +226,7 @@ class _Film:
         self.smw_count = np.zeros(1, dtype=np.int64)
         self._smw_owner = None
         self._q_owner, self._q_cols = None, {}    # the transposed correction's solves (_low_rank_transposed)
+        self._adjoint_prev = None                  # the last tangent's adjoint: the next one starts from it
         prof = bearing.profile_array()
         if self.sealed:
             prof = prof.mean(axis=1, keepdims=True)
@@ -659,13 +660,12 @@ class _Film:
     def _adjoint(self, ctx, lu, G):
         """W with A^T W = G for the exact reduced matrix A of the converged state (self.A).
 
-        With a chord (stale) factorisation the solve is refined against A -- W = W + LU^-T (G - A^T W), starting
-        from the chord factorisation's own solve LU^-T G, LU^-T with the low-rank correction of the columns that
-        changed (:meth:`_low_rank_transposed`) -- until the residual is below REFINE_TOL of each column's G; a
-        refinement that does not contract falls back to factorising A. (That start leaves a residual of about
-        the chord contraction, the same operator's; measured on the benchmark orbit it was 1e-2 or, after a nearly
-        exact factorisation, 1e-14, where the previous evaluation's W, the earlier start, left 3e-2 to 4e1: the
-        cavitation boundary and the reduced unknowns move between evaluations.)"""
+        With a chord (stale) factorisation the solve is refined against A -- W = W + LU^-T (G - A^T W), LU^-T with
+        the low-rank correction of the columns that changed (:meth:`_low_rank_transposed`), starting from the
+        previous evaluation's W -- until the residual is below REFINE_TOL of each column's G; a refinement that
+        does not contract falls back to factorising A. (Measured on the benchmark orbit: that start left a
+        residual of median 0.13, the chord factorisation's own solve LU^-T G about 1e-2, but the latter costs a
+        solve every time: 3.30 transposed solves per evaluate against 2.69 from the previous W.)"""
         W = None
         # a chord factorisation that contracted the Newton steps poorly is refreshed at the converged state: the
         # refinement would need many sweeps, and the next evaluations (nearby states) start from a good one
@@ -675,7 +675,8 @@ class _Film:
                 solve_t = (self._low_rank_transposed(ctx, lu) if isinstance(lu, FixedPatternLU)
                            else lambda X: _lu_solve_transposed(lu, X))
             if solve_t is not None:
-                W = solve_t(G)
+                prev = self._adjoint_prev
+                W = prev.copy() if prev is not None and prev.shape == G.shape else solve_t(G)
                 res = np.empty_like(G)
                 last = np.inf
                 for sweep in range(REFINE_SWEEPS):
@@ -700,6 +701,7 @@ class _Film:
                 lu = self._exact_factor(ctx)
         if W is None:
             W = _lu_solve_transposed(lu, G)
+        self._adjoint_prev = W
         return W
 
     def tangent(self, ctx, p, th, lu, friction=False):

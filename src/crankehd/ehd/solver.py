@@ -431,7 +431,7 @@ class _Film:
         n = self.n
         # Q's columns A0^-T e_c depend only on the factorisation and the cell: kept while the LU is (the next
         # evaluations' tangents meet mostly the same changed cells)
-        if self._q_owner is not lu:
+        if self._q_owner is not lu or len(self._q_cols) > 4 * SMW_MAX_CELLS:    # (bounded memory)
             self._q_owner, self._q_cols = lu, {}
         new = [c for c in cells[:k] if int(c) not in self._q_cols]
         if new:

@@ -136,6 +136,7 @@ def test_interrupt_keeps_finished_cycles(engine, tmp_path):
         if result.meta["cycles"] == 1:
             os.kill(os.getpid(), signal.SIGINT)
 
+    before = signal.getsignal(signal.SIGINT)   # (SIG_IGN when the suite runs in a background shell)
     with pytest.raises(KeyboardInterrupt):
         run_cycles(engine, 1600.0, curve_for(engine, 1600.0), crankshaft="rigid", grid=(16, 3), step_deg=1.0,
                    max_cycles=3, cycle_deg=10.0, run_in_deg=0.0, out_dir=tmp_path, on_cycle=interrupt_once)
@@ -143,7 +144,7 @@ def test_interrupt_keeps_finished_cycles(engine, tmp_path):
     assert kept.meta["cycles"] == 1
     assert len(kept.bearings) >= 10 * 5  # at least one row per degree and bearing (the step may be halved)
     assert kept.bearings["crank_angle_deg"].max() == pytest.approx(10.0)
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is before   # run_cycles puts the caller's handler back
 
 
 def _friction_power_and_min_film(samples):

@@ -104,6 +104,26 @@ def test_cli_run_short(tmp_path):
     assert set(summary["friction_power_W"]) == {"total", "1", "2", "3", "4", "5"}
 
 
+def test_cli_run_film_processes_gives_the_same_cycle(tmp_path):
+    """``crankehd run --film-processes 1`` (MB2 and MB4 in a second process) writes the same bearing table as the
+    serial run: within 1e-6 relative, far inside the multibody Newton's 10 N tolerance (measured 4.5e-9 at 24x5:
+    the two runs' film solves differ in round-off)."""
+    import pandas as pd
+
+    from crankehd.cli import main
+    tables = []
+    for n in (0, 1):
+        out = tmp_path / f"p{n}"
+        code = main(["run", "models/reference_engine.toml", "--speed", "1600", "--cycles", "1", "--degrees", "6",
+                     "--crankshaft", "rigid", "--grid", "24x5", "--step-deg", "1", "--run-in-deg", "0",
+                     "--film-processes", str(n), "--out", str(out), "--no-progress", "--no-plots"])
+        assert code == 0
+        tables.append(pd.read_parquet(out / "bearing_loads.parquet"))
+    cols = [c for c in tables[0].columns if tables[0][c].dtype.kind == "f"]
+    assert len(tables[0]) == len(tables[1]) > 0
+    np.testing.assert_allclose(tables[1][cols].to_numpy(), tables[0][cols].to_numpy(), rtol=1e-6, atol=1e-6)
+
+
 def test_cli_run_rejects_bad_grid(tmp_path, capsys):
     from crankehd.cli import main
     code = main(["run", "models/reference_engine.toml", "--speed", "1600", "--grid", "16by3",

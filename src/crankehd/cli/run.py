@@ -49,6 +49,9 @@ def register(subparsers) -> None:
                    help="crank angle run before the first recorded cycle (journals settle into their films)")
     p.add_argument("--degrees", type=float, default=720.0,
                    help="crank angle per cycle (deg); less than 720 only for a short check run")
+    p.add_argument("--film-processes", type=int, choices=[0, 1], default=0,
+                   help="1: solve the films of MB2 and MB4 in a second process (identical results; about 20%% "
+                        "less wall time when a second core is free); default %(default)s")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-plots", action="store_true", help="write the result files only")
@@ -109,7 +112,8 @@ def run(args) -> int:
         result, info = run_cycles(engine, speed, curve, bearings=args.bearings, grid=grid, step_deg=args.step_deg,
                                   max_cycles=args.cycles, out_dir=folder, progress=not args.no_progress,
                                   model_path=args.model, pressure_label=curve.label, cycle_deg=args.degrees,
-                                  run_in_deg=args.run_in_deg, crankshaft=args.crankshaft, reduced=reduced)
+                                  run_in_deg=args.run_in_deg, crankshaft=args.crankshaft, reduced=reduced,
+                                  film_processes=args.film_processes)
         history = info["history"]
         state = (f"periodic (load change {history[-1] * 100:.2f}% < 1%)" if history and history[-1] < 0.01
                  else f"NOT periodic after {result.meta['cycles']} cycles (last load change "

@@ -105,7 +105,8 @@ class ProgressBar:
 def run_cycles(engine, speed_rpm, curve, *, bearings="ehd", crankshaft="flexible", grid=(90, 24), step_deg=0.5,
                max_cycles=4, tolerance=0.01, out_dir=None, progress=False, model_path="", pressure_label="",
                tangent_every=4, thermal=False, on_cycle=None, cycle_deg=CYCLE_DEG, run_in_deg=90.0,
-               viscosity=None, radial_clearance=None, reduced=None, modal_damping_ratio=None, step_control=None):
+               viscosity=None, radial_clearance=None, reduced=None, modal_damping_ratio=None, step_control=None,
+               film_processes=0):
     """Run the coupled crank-train simulation to the periodic state; return (CycleResult, info dict).
 
     Parameters
@@ -149,6 +150,11 @@ def run_cycles(engine, speed_rpm, curve, *, bearings="ehd", crankshaft="flexible
     step_control : dict or None
         Extra keyword arguments of :class:`crankehd.mbs.simulate.Integrator` (e.g. ``min_step_deg``,
         ``thin_film_ratio``, ``chunk_deg``).
+    film_processes : int
+        0 (default) or 1: solve the films of MB2 and MB4 in a second process
+        (:class:`crankehd.mbs.coupling.EHDBearings`), identical results; on an otherwise idle second core the
+        1600 rpm fired cycle took 75.6 s instead of 93.8 s (benchmarks/cycle.py, load 1.1-1.8). Leave it 0 when
+        the cores are busy anyway (designs of experiments run points in parallel).
     """
     from ..analysis.cycle import CycleRecorder, write_cycle_result
     from .coupling import EHDBearings, LinearBearings
@@ -157,6 +163,8 @@ def run_cycles(engine, speed_rpm, curve, *, bearings="ehd", crankshaft="flexible
 
     if crankshaft not in ("rigid", "flexible"):
         raise InputError(f"crankshaft = {crankshaft!r}: allowed 'rigid' or 'flexible'")
+    if film_processes not in (0, 1):
+        raise InputError(f"film_processes = {film_processes!r}: allowed 0 or 1")
     if bearings not in ("ehd", "linear"):
         raise InputError(f"bearings = {bearings!r}: allowed 'ehd' or 'linear'")
     max_cycles = int(check_range("max_cycles", max_cycles, 1, 50))
@@ -170,7 +178,7 @@ def run_cycles(engine, speed_rpm, curve, *, bearings="ehd", crankshaft="flexible
         from ..ehd import FilmSolver
         brgs, oil = engine_bearings(engine, grid=grid, viscosity=viscosity, radial_clearance=radial_clearance)
         law = EHDBearings([FilmSolver(b, oil, thermal=thermal) for b in brgs], tangent_every=tangent_every,
-                          friction_tangent=False)
+                          friction_tangent=False, film_processes=film_processes)
         # no finite-difference friction row for the flexible crank either: it was needed only while the film's
         # friction ran away (no limiting shear stress); with the oil's limiting shear stress the 90x24 flexible
         # cycle ran through without the row in 152 s, 223 s with it (benchmarks/cycle.py, measured)
@@ -234,6 +242,8 @@ def run_cycles(engine, speed_rpm, curve, *, bearings="ehd", crankshaft="flexible
         restore()
         if bar is not None:
             bar.close()
+        if hasattr(law, "close"):
+            law.close()   # the second film process, if any
     info = {"model": model, "law": law, "integrator": integ, "history": history}
     return result, info
 

@@ -18,16 +18,13 @@ def engine():
 def bearing_force_balance():
     """``f(engine, curve, model, samples, speed_rpm=1600.0) -> (deviation, peak)``: the largest |sum of the five
     bearing loads - applied gas, inertia and gravity forces| over the recorded samples (N), and the peak applied
-    force (N). The applied forces are the rigid-crank loads of :func:`crankehd.loads.rigid_bearing_loads` summed
-    over the bearings (statically determinate, so their sum is the applied force whatever the split)."""
-    import numpy as np
-
-    from crankehd.loads import rigid_bearing_loads
+    force (N), from :func:`crankehd.mbs.cycle.force_balance`: the applied forces are the rigid-crank loads of
+    :func:`crankehd.loads.rigid_bearing_loads` summed over the bearings (statically determinate, so their sum is
+    the applied force whatever the split), less the crankshaft's own m a_cg on its films."""
+    from crankehd.mbs.cycle import force_balance
 
     def deviation(engine, curve, model, samples, speed_rpm=1600.0):
-        total = np.array([s.bearing[:, :2].sum(axis=0) for s in samples])
-        angles = np.array([model.crank_angle(s.t) for s in samples])
-        ref = rigid_bearing_loads(engine, speed_rpm, curve, angles).forces.sum(axis=1)
-        return float(np.abs(total - ref).max()), float(np.abs(ref).max())
+        fb = force_balance(samples, model)
+        return fb["max_deviation_N"], fb["peak_applied_N"]
 
     return deviation

@@ -12,7 +12,8 @@ Public API::
                 max_friction_coefficient=0.5, film_processes=0), LinearBearings(...), UserFunctionBearings(solvers)
     friction_torque_bound(bearing, load) -> N m; check_friction_torque(name, bearing, result)  plausibility
     Integrator(model, law, *, step_deg=0.5, ...).advance(angle_deg)                 stepping with step control
-    energy_balance(samples, model), coupling_cross_check(engine, curve, ...)        checks
+    energy_balance(samples, model), force_balance(samples, model),
+    coupling_cross_check(engine, curve, ...)                                        checks
 
 ``run_cycles`` defaults to the flexible crankshaft (the Craig-Bampton crankshaft of crankehd.fem as
 ObjectFFRFreducedOrder, 20 free-free modes + 18 static corrections = 38 coordinates) on 90x24 films;
@@ -25,11 +26,11 @@ itself keeps the rigid crank as its default (the model-level checks use it).
 """
 
 from .coupling import EHDBearings, LinearBearings, UserFunctionBearings, check_friction_torque, friction_torque_bound
-from .cycle import energy_balance, run_cycles
+from .cycle import energy_balance, force_balance, run_cycles
 from .flexible import FlexibleCrankshaft, add_crankshaft
 from .model import CrankTrain, build_crank_train
 from .simulate import Integrator
 
 __all__ = ["CrankTrain", "EHDBearings", "FlexibleCrankshaft", "add_crankshaft", "Integrator", "LinearBearings",
            "UserFunctionBearings", "build_crank_train", "check_friction_torque", "friction_torque_bound",
-           "energy_balance", "run_cycles"]
+           "energy_balance", "force_balance", "run_cycles"]

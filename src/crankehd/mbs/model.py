@@ -85,6 +85,15 @@ class CrankTrain:
     flexible: object = None       # (ReducedCrankshaft, CrankshaftBody) of a flexible crankshaft
     extra: dict = field(default_factory=dict)
 
+    def crank_mass_and_cg(self):
+        """(mass kg, centre of gravity m (3,) in the crank node's body frame) of the crankshaft: the rigid body's
+        inertia, or the FE model's mass properties (the flexible coordinates are M-orthogonal to the rigid fields,
+        so they do not move the cg in the body frame)."""
+        if self.flexible is not None:
+            mp = self.flexible[0].mass_properties
+            return float(mp.mass), np.asarray(mp.centre_of_gravity, dtype=float)
+        return float(self.crank_inertia.mass), np.asarray(self.crank_inertia.com, dtype=float)
+
     def crank_angle(self, t):
         """Prescribed crank angle (rad) at time t (s)."""
         return self.start_angle + self.omega * t

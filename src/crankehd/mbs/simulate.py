@@ -41,6 +41,7 @@ class Sample:
     mechanical_energy: float = float("nan")  # kinetic + gravitational (+ strain) energy of all bodies (J)
     structural_power: float = 0.0  # power dissipated by the flexible crankshaft's structural damping (W)
     evaluations: list | None = None
+    crank_cg_acceleration: np.ndarray | None = None  # (3,) acceleration of the crankshaft's cg (m/s^2, block frame)
 
 
 class Integrator:
@@ -165,7 +166,17 @@ class Integrator:
         return Sample(t=t, crank_angle=theta, omega=omega, bearing=forces, journal=np.array(journal),
                       journal_rate=np.array(rates), drive_torque=drive, gas_force=gas, piston_velocity=vp,
                       bearing_power=np.array(power), evaluations=evaluations,
-                      mechanical_energy=energy, structural_power=structural)
+                      mechanical_energy=energy, structural_power=structural,
+                      crank_cg_acceleration=self._crank_cg_acceleration())
+
+    def _crank_cg_acceleration(self):
+        """a_cg = a + alpha x r + w x (w x r) of the crank node's rigid motion, r = R cg (m/s^2, block frame)."""
+        exu, m = self.exu, self.model
+        out = lambda var: np.asarray(m.mbs.GetNodeOutput(m.crank_node, var), dtype=float)
+        ovt = exu.OutputVariableType
+        r = out(ovt.RotationMatrix).reshape(3, 3) @ m.crank_mass_and_cg()[1]
+        w = out(ovt.AngularVelocity)
+        return out(ovt.Acceleration) + np.cross(out(ovt.AngularAcceleration), r) + np.cross(w, np.cross(w, r))
 
     # -------------------------------------------------------------------------------------------------- stepping
     def _state(self):

@@ -25,6 +25,6 @@ def bearing_force_balance():
 
     def deviation(engine, curve, model, samples, speed_rpm=1600.0):
         fb = force_balance(samples, model)
-        return fb["max_deviation_N"], fb["peak_applied_N"]
+        return fb["relative_closed_form"] * fb["peak_applied_N"], fb["peak_applied_N"]
 
     return deviation

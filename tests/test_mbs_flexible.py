@@ -130,6 +130,18 @@ def test_flexible_force_balance_on_films(flexible_fired_run, bearing_force_balan
     assert deviation < 0.01 * peak
 
 
+def test_flexible_momentum_balance_of_the_whole_train(flexible_fired_run):
+    """Newton's second law of crankshaft + rods + pistons: the recorded film loads equal gas + gravity + guide
+    reactions - sum of m a_cg of all bodies (crankehd.mbs.force_balance), to the multibody Newton's 10 N
+    tolerance: the film forces in the results are the ones that acted. Bound 1e-3 of the peak."""
+    from crankehd.mbs.cycle import force_balance
+    engine, curve, model, samples = flexible_fired_run
+    fb = force_balance(samples, model)
+    assert fb["peak_applied_N"] > 5e4
+    assert fb["relative"] < 1e-3, fb
+    assert fb["relative_closed_form"] < 0.01, fb
+
+
 def test_flexible_energy_balance_on_films(flexible_fired_run):
     """Drive + gas work = film + structural dissipation + change of kinetic, strain and gravitational energy,
     within 2% of the film dissipation (issue 5). Measured 0.002% (default mesh, 38 coordinates)."""

@@ -303,31 +303,41 @@ def energy_balance(samples, model):
 def force_balance(samples, model):
     """Global force balance of the recorded samples: the sum of the bearing loads against the applied forces.
 
-    Newton's second law for the crankshaft: sum of bearing loads (journal on shell) = pin forces of the rods +
-    gravity - m a_cg. The applied part comes from :func:`crankehd.loads.rigid_bearing_loads` summed over the
-    bearings (rod and piston inertia at the prescribed speed, gas, gravity, the rigid crank's unbalance; statically
-    determinate, so its sum is the applied force whatever the split); the crank's own inertia is the recorded
-    ``m a_cg`` of its rigid motion (:attr:`Sample.crank_cg_acceleration`; it matters once the crank moves on its
-    films: at 1600 rpm fired the flexible crank's 2.0 kN of it, 30 deg after a firing, was 1.97 % of the 122 kN
-    peak). Returns (N, deg) ``max_deviation_N``, ``peak_applied_N``, ``relative`` (deviation / peak),
-    ``at_deg`` (crank angle of the largest deviation, mod 720) and ``relative_without_crank_inertia``.
+    Newton's second law for the crank train (crankshaft, rods, pistons): sum of the bearing loads (journal on
+    shell) = gas forces on the pistons + gravity + the guides' reactions on the pistons - sum of m a_cg of all
+    bodies (:class:`crankehd.mbs.simulate.Sample`: ``crank_cg_acceleration``, ``rod_piston_inertia``,
+    ``guide_force``): ``relative`` = max deviation / peak applied force. It checks that the film forces recorded
+    per step are the ones that acted on the multibody system (Newton tolerance, coupling).
+
+    ``relative_closed_form`` is the independent check: the applied forces of :func:`crankehd.loads.rigid_bearing_loads`
+    (rod and piston inertia of the prescribed kinematics at constant speed, gas, gravity, the rigid crank's
+    unbalance; summed over the bearings, so the split does not matter) less the crankshaft's own m a_cg as it
+    moves on its films (at 1600 rpm fired the flexible crank's 2.0 kN of it, 30 deg after a firing, was 1.97 % of
+    the 122 kN peak); it leaves out the rods and pistons following a vibrating crankpin.
+    ``relative_without_crank_inertia``: the closed form alone. ``at_deg``: crank angle of the largest deviation.
     """
     from ..loads import rigid_bearing_loads
 
     if len(samples) == 0:
         return {}
+    eng = model.engine
+    mass_crank = model.crank_mass_and_cg()[0]
+    mass = mass_crank + len(model.rod_nodes) * eng.conrod.mass + len(model.piston_nodes) * eng.piston_mass
+    gravity = np.array([0.0, -eng.gravity])
     total = np.array([s.bearing[:, :2].sum(axis=0) for s in samples])
+    gas = np.array([[0.0, -float(np.sum(s.gas_force))] for s in samples])
+    inertia = np.array([mass_crank * np.asarray(s.crank_cg_acceleration)[:2] for s in samples])
+    others = np.array([np.asarray(s.rod_piston_inertia)[:2] - np.asarray(s.guide_force)[:2] for s in samples])
+    applied = gas + mass * gravity - inertia - others
     angles = np.array([model.crank_angle(s.t) for s in samples])
-    applied = rigid_bearing_loads(model.engine, model.speed_rpm, model.curve, angles).forces.sum(axis=1)
-    mass = model.crank_mass_and_cg()[0]
-    inertia = np.array([mass * np.asarray(s.crank_cg_acceleration)[:2] for s in samples])
-    dev = np.hypot(*(total - applied + inertia).T)
-    plain = np.hypot(*(total - applied).T)
-    peak = float(np.hypot(*applied.T).max())
+    closed = rigid_bearing_loads(eng, model.speed_rpm, model.curve, angles).forces.sum(axis=1)
+    dev = np.hypot(*(total - applied).T)
+    peak = float(np.hypot(*closed.T).max())
     k = int(np.argmax(dev))
     return {"max_deviation_N": float(dev[k]), "peak_applied_N": peak, "relative": float(dev[k]) / peak,
             "at_deg": math.degrees(angles[k]) % CYCLE_DEG,
-            "relative_without_crank_inertia": float(plain.max()) / peak}
+            "relative_closed_form": float(np.hypot(*(total - closed + inertia).T).max()) / peak,
+            "relative_without_crank_inertia": float(np.hypot(*(total - closed).T).max()) / peak}
 
 
 def friction_power_point(engine_path, speed_rpm, viscosity_Pa_s, radial_clearance_m, motored=False, *,

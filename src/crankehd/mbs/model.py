@@ -84,6 +84,7 @@ class CrankTrain:
     angle_reference: float = 0.0  # crank angle = rotation coordinate 5 of the crank node + this (rad)
     flexible: object = None       # (ReducedCrankshaft, CrankshaftBody) of a flexible crankshaft
     extra: dict = field(default_factory=dict)
+    piston_guides: list = field(default_factory=list)  # Exudyn objects of the pistons' guides (ground joints)
 
     def crank_mass_and_cg(self):
         """(mass kg, centre of gravity m (3,) in the crank node's body frame) of the crankshaft: the rigid body's
@@ -313,7 +314,7 @@ def build_crank_train(engine: Engine, curve: PressureCurve, speed_rpm: float, *,
 
     # rods and pistons
     piston_nodes, piston_markers, rod_nodes, gas_loads = [], [], [], []
-    rod_bodies, piston_bodies = [], []
+    rod_bodies, piston_bodies, piston_guides = [], [], []
     if mechanism not in ("full", "crank_only"):
         raise InputError(f"mechanism = {mechanism!r}: allowed 'full' or 'crank_only'")
     from ..loads.kinematics import slider_crank
@@ -363,7 +364,8 @@ def build_crank_train(engine: Engine, curve: PressureCurve, speed_rpm: float, *,
         mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m_pp, m_rs], constrainedAxes=[1, 1, 0, 0, 0, 0]))
         # guide: y free
         m_liner = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=ground, localPosition=list(pin)))
-        mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m_liner, m_pp], constrainedAxes=[1, 0, 1, 1, 1, 1]))
+        piston_guides.append(mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m_liner, m_pp],
+                                                                 constrainedAxes=[1, 0, 1, 1, 1, 1])))
         piston_nodes.append(n_pis)
         piston_markers.append(m_pp)
         rod_nodes.append(n_rod)
@@ -375,7 +377,7 @@ def build_crank_train(engine: Engine, curve: PressureCurve, speed_rpm: float, *,
                        bearing_connectors=connectors, bearing_journal_markers=journal_markers,
                        bearing_positions=positions, drive_connector=drive, drive_stiffness=drive_stiffness,
                        drive_damping=drive_damping, piston_nodes=piston_nodes, piston_markers=piston_markers,
-                       rod_nodes=rod_nodes, rod_bodies=rod_bodies, piston_bodies=piston_bodies, gas_loads=gas_loads, thrust_bearing=thrust_bearing,
+                       rod_nodes=rod_nodes, rod_bodies=rod_bodies, piston_bodies=piston_bodies, piston_guides=piston_guides, gas_loads=gas_loads, thrust_bearing=thrust_bearing,
                        start_angle=theta0, angle_reference=angle_reference, flexible=flex)
     if flex is not None:
         cms = flex[1].ffrf_interface

@@ -42,6 +42,8 @@ class Sample:
     structural_power: float = 0.0  # power dissipated by the flexible crankshaft's structural damping (W)
     evaluations: list | None = None
     crank_cg_acceleration: np.ndarray | None = None  # (3,) acceleration of the crankshaft's cg (m/s^2, block frame)
+    rod_piston_inertia: np.ndarray | None = None  # (3,) sum of m a of the rods and pistons (N, block frame)
+    guide_force: np.ndarray | None = None  # (3,) sum of the pistons' guide reactions on the pistons (N, block frame)
 
 
 class Integrator:
@@ -167,7 +169,28 @@ class Integrator:
                       journal_rate=np.array(rates), drive_torque=drive, gas_force=gas, piston_velocity=vp,
                       bearing_power=np.array(power), evaluations=evaluations,
                       mechanical_energy=energy, structural_power=structural,
-                      crank_cg_acceleration=self._crank_cg_acceleration())
+                      crank_cg_acceleration=self._crank_cg_acceleration(),
+                      rod_piston_inertia=self._rod_piston_inertia(), guide_force=self._guide_force())
+
+    def _rod_piston_inertia(self):
+        """Sum of m a_cg of the rods and pistons (N; their nodes sit at their centres of gravity)."""
+        m, acc = self.model, self.exu.OutputVariableType.Acceleration
+        eng = m.engine
+        total = np.zeros(3)
+        for nodes, mass in ((m.rod_nodes, eng.conrod.mass), (m.piston_nodes, eng.piston_mass)):
+            for n in nodes:
+                total += mass * np.asarray(m.mbs.GetNodeOutput(n, acc), dtype=float)
+        return total
+
+    def _guide_force(self):
+        """Sum of the guides' reaction forces on the pistons (N, block frame: the guides' frames are global).
+        Exudyn's ForceLocal of the joint (ground marker first) is the force on the ground side, so minus it
+        (checked: with it the whole system's momentum balance closes to round-off)."""
+        m, var = self.model, self.exu.OutputVariableType.ForceLocal
+        total = np.zeros(3)
+        for g in m.piston_guides:
+            total -= np.asarray(m.mbs.GetObjectOutput(g, var), dtype=float)
+        return total
 
     def _crank_cg_acceleration(self):
         """a_cg = a + alpha x r + w x (w x r) of the crank node's rigid motion, r = R cg (m/s^2, block frame)."""

@@ -441,42 +441,6 @@ def _lu_solve_transposed1(Fp, Fi, Fd, F, perm, b):
 
 
 @njit(cache=True)
-def _lu_solve_transposed5(Fp, Fi, Fd, F, perm, B):
-    """:func:`_lu_solve_columns_transposed` for exactly 5 columns (the adjoint with the friction torque)."""
-    n = B.shape[0]
-    Y = np.empty((n, 5))
-    for j in range(n):
-        for c in range(5):
-            Y[j, c] = B[perm[j], c]
-    for j in range(n):
-        a0, a1, a2, a3, a4 = Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3], Y[j, 4]
-        for p in range(Fp[j], Fd[j]):
-            i = Fi[p]
-            f = F[p]
-            a0 -= f * Y[i, 0]
-            a1 -= f * Y[i, 1]
-            a2 -= f * Y[i, 2]
-            a3 -= f * Y[i, 3]
-            a4 -= f * Y[i, 4]
-        inv = 1.0 / F[Fd[j]]
-        Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3], Y[j, 4] = a0 * inv, a1 * inv, a2 * inv, a3 * inv, a4 * inv
-    for j in range(n - 1, -1, -1):
-        a0, a1, a2, a3, a4 = Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3], Y[j, 4]
-        for p in range(Fd[j] + 1, Fp[j + 1]):
-            i = Fi[p]
-            f = F[p]
-            a0 -= f * Y[i, 0]
-            a1 -= f * Y[i, 1]
-            a2 -= f * Y[i, 2]
-            a3 -= f * Y[i, 3]
-            a4 -= f * Y[i, 4]
-        Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3], Y[j, 4] = a0, a1, a2, a3, a4
-    for j in range(n):
-        for c in range(5):
-            B[perm[j], c] = Y[j, c]
-
-
-@njit(cache=True)
 def _lu_solve_columns_transposed(Fp, Fi, Fd, F, perm, B):
     """Solve A^T X = B for all columns of the C-ordered (n, m) array B (overwritten by X).
 
@@ -486,13 +450,10 @@ def _lu_solve_columns_transposed(Fp, Fi, Fd, F, perm, B):
     if m == 4:
         _lu_solve_transposed4(Fp, Fi, Fd, F, perm, B)
         return
-    if m == 5:
-        _lu_solve_transposed5(Fp, Fi, Fd, F, perm, B)
-        return
-    if m <= 3:
-        # one column alone, 2-3 padded to 4: the register kernels are 2x faster than the general loop below
-        # (measured at 90x24: m = 1, 2, 3 took 152, 170, 193 us, the 1- and 4-column kernels 64 and 107 us;
-        # for m >= 6 blocks of 4 were no faster than the general loop)
+    if m <= 5:
+        # one column alone, 2-3 padded to 4, 5 as 4 + 1: the register kernels are 2x faster than the general
+        # loop below (measured at 90x24: m = 1, 2, 3 took 152, 170, 193 us, the 1- and 4-column kernels 64 and
+        # 107 us; for m >= 6 blocks of 4 were no faster than the general loop)
         c0 = 0
         blk = np.zeros((n, 4))
         while c0 < m:

@@ -158,7 +158,7 @@ def test_low_rank_correction_solves_the_changed_matrix():
     sym = film.lin.sym
     assert K.low_rank_correct(y, k, cells, dap, dat, J0, Jt0, film.indptr, film.indices, ctx["fixed"], sym.Fp,
                               sym.Fi, sym.Fd, lu.F, sym.perm, film.smw_slot, film.smw_cached, film.smw_PT,
-                              film.smw_count)
+                              film.smw_count, ap0, at0, ctx["p0"] / ctx["r0"], 1.0 / ctx["r0"])
     ref = spla.spsolve(A1.tocsc(), b)
     assert np.abs(y - ref).max() <= 1e-10 * np.abs(ref).max()
     G = rng.normal(size=(film.n, 4))
@@ -178,3 +178,46 @@ def _coefficients(film, ctx):
     ap, at = np.empty(film.n), np.empty(film.n)
     K.fb_coefficients(film.prim, film.phia, film.phib, ctx["fixed"], True, ctx["p0"], ctx["r0"], ap, at)
     return ap, at
+
+
+def test_compiled_adjoint_refinement_solves_the_exact_transposed_system():
+    """film.adjoint_refine (the tangent's adjoint refined with the low-rank corrected chord factorisation, one
+    compiled call) gives W with A^T W = G for the exact reduced matrix A of a state whose factorisation is a
+    chord one (Jacobians of a nearby state, six cells across the cavitation boundary): reference SciPy's sparse
+    direct solve of A^T, to REFINE_TOL; and it gives up (status 1) on a matrix the chord LU cannot contract."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+    from crankehd.ehd import film as K
+    film, ctx = _converged_film()
+    lu = film._factor(ctx)                    # the chord factorisation: this state's Jacobians ...
+    rng = np.random.default_rng(7)
+    J1 = film.J * (1.0 + 1e-3 * rng.normal(size=film.J.shape))     # ... the exact matrix: perturbed Jacobians
+    Jt1 = film.Jt * (1.0 + 1e-3 * rng.normal(size=film.Jt.shape))
+    free = np.flatnonzero(~ctx["fixed"])
+    chosen = rng.choice(free, 6, replace=False)
+    film.prim[chosen] = ~film.prim[chosen]
+    film.phia[chosen] = rng.uniform(0.2, 1.0, 6)
+    film.phib[chosen] = rng.uniform(0.2, 1.0, 6)
+    film.A[:] = _reduced_values(film, ctx, J1, Jt1, *_coefficients(film, ctx))
+    A1 = sp.csc_matrix((film.A, film.indices, film.indptr), shape=(film.n, film.n))
+    sym = film.lin.sym
+    for m in (4, 5):
+        G = rng.normal(size=(film.n, m))
+        ref = spla.spsolve(A1.T.tocsc(), G)
+        k = film._transposed_correction(ctx, lu)
+        assert k == 6
+        W = np.empty_like(G)
+        info = np.zeros(1)
+        status = K.adjoint_refine(W, G, False, film.indptr, film.indices, film.A, k, film.q_cells, film.q_urow,
+                                  film.q_uval, film.q_minv, film.q_slot, film.q_T, sym.Fp, sym.Fi, sym.Fd, lu.F,
+                                  sym.perm, S.REFINE_TOL, S.REFINE_RATE, S.REFINE_SWEEPS, S.REFINE_PREDICTED, info)
+        assert status == 0 and 1 <= info[0] <= S.REFINE_SWEEPS
+        err = np.abs(W - ref).max(axis=0) / np.abs(ref).max(axis=0)
+        assert err.max() <= 10 * S.REFINE_TOL, err
+        # the solver's own entry point gives the same W, starting from the previous evaluation's
+        W2 = film._adjoint_compiled(ctx, lu, G, ref * (1.0 + 1e-2 * rng.normal(size=G.shape)))
+        assert W2 is not None and np.abs(W2 - ref).max() <= 10 * S.REFINE_TOL * np.abs(ref).max()
+    # far from the factorised matrix the refinement does not contract: it gives up
+    film.A[:] = _reduced_values(film, ctx, J1 * (1.0 + 0.5 * rng.normal(size=J1.shape)), Jt1,
+                                *_coefficients(film, ctx))
+    assert film._adjoint_compiled(ctx, lu, rng.normal(size=(film.n, 4)), None) is None

@@ -50,7 +50,7 @@ from numba import njit
 # --- physics kernels of the companion modules (contract in briefs/ehd_physics.md) ---------------------------------
 from .contact import asperity_pressure
 from .lubricant import density_kernel, viscosity_kernel
-from .linalg import _lu_solve_columns, _lu_solve_inplace
+from .linalg import _lu_solve_columns, _lu_solve_columns_transposed, _lu_solve_inplace, transposed_residual
 from .roughness import pressure_flow_factor, shear_flow_factor, shear_stress_factors
 
 INV_SQRT_2PI = 1.0 / math.sqrt(2.0 * math.pi)
@@ -556,12 +556,16 @@ def _dense_solve(M, b):
 
 @njit(cache=True)
 def low_rank_correct(y, k, cells, dap, dat, J0, Jt0, indptr, indices, fixed, Fp, Fi, Fd, Fv, perm, slot, cached,
-                     PT, count):
+                     PT, count, ap0, at0, sp, st):
     """Turn y = A0^-1 b into A1^-1 b, where A1 = A0 + U V^T differs from the factorised A0 in the k columns
     ``cells`` (column c changes by ``J0[:, c] dap + Jt0[:, c] dat``, feed rows excepted): Sherman-Morrison-Woodbury,
     ``A1^-1 b = y - Z (I + V^T Z)^-1 V^T y`` with ``Z = A0^-1 U`` (Hager 1989, "Updating the inverse of a matrix",
     SIAM Review 31). Z's columns are combinations of ``P_c = A0^-1 J0[:, c]`` and ``T_c = A0^-1 Jt0[:, c]``, solved
     once per factorisation and cell and kept in PT (cached cells, their slot per cell, ``count[0]`` of them).
+    One solve per cell gives both: A0's own column c is ``ap0[c] J0[:, c] + at0[c] Jt0[:, c]`` (feed rows zero),
+    so ``ap0 P_c + at0 T_c = e_c``; the one whose coefficient is the larger (relative to ``sp = p0/r0``, ``st =
+    1/r0``: ap0 in a full-film cell, at0 in a cavitated one) follows from the other's solve without
+    cancellation (measured at 90x24 on the benchmark orbit: ~2 new cells per evaluate, each was two solves).
     Returns False, y unchanged, if the cache would overflow or the small matrix is singular."""
     n = y.shape[0]
     new = 0
@@ -571,17 +575,17 @@ def low_rank_correct(y, k, cells, dap, dat, J0, Jt0, indptr, indices, fixed, Fp,
     if count[0] + new > PT.shape[0]:
         return False
     if new > 0:
-        B = np.zeros((n, 2 * new))
+        B = np.zeros((n, new))
         m = 0
         for j in range(k):
             c = cells[j]
             if slot[c] >= 0:
                 continue
+            solve_t = abs(ap0[c]) * st >= abs(at0[c]) * sp     # solve T_c, P_c = (e_c - at0 T_c) / ap0
             for e in range(indptr[c], indptr[c + 1]):
                 r = indices[e]
                 if not fixed[r]:
-                    B[r, 2 * m] = J0[e]
-                    B[r, 2 * m + 1] = Jt0[e]
+                    B[r, m] = Jt0[e] if solve_t else J0[e]
             m += 1
         _lu_solve_columns(Fp, Fi, Fd, Fv, perm, B)
         m = 0
@@ -592,9 +596,18 @@ def low_rank_correct(y, k, cells, dap, dat, J0, Jt0, indptr, indices, fixed, Fp,
             sl = count[0]
             slot[c] = sl
             cached[sl] = c
-            for r in range(n):
-                PT[sl, 0, r] = B[r, 2 * m]
-                PT[sl, 1, r] = B[r, 2 * m + 1]
+            if abs(ap0[c]) * st >= abs(at0[c]) * sp:
+                inv = 1.0 / ap0[c]
+                for r in range(n):
+                    t = B[r, m]
+                    PT[sl, 1, r] = t
+                    PT[sl, 0, r] = ((1.0 if r == c else 0.0) - at0[c] * t) * inv
+            else:
+                inv = 1.0 / at0[c]
+                for r in range(n):
+                    q = B[r, m]
+                    PT[sl, 0, r] = q
+                    PT[sl, 1, r] = ((1.0 if r == c else 0.0) - ap0[c] * q) * inv
             count[0] += 1
             m += 1
     Z = np.empty((k, n))
@@ -863,7 +876,7 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
                                    dat_w)
             if nchg > 0:
                 low_rank_correct(y, nchg, cells, dap_w, dat_w, J0, Jt0, indptr, indices, fixed, Fp, Fi, Fd, Fv,
-                                 perm, slot, cached, PT, count)
+                                 perm, slot, cached, PT, count, ap0, at0, p0 / r0, 1.0 / r0)
         recover_step(y, prim, phi, phia, phib, fixed, cavitation, p0, dp, dth)
         ldp = 0.0
         ldt = 0.0
@@ -1125,3 +1138,175 @@ def adjoint_tangent(W, Jhr, indptr, indices, fixed, F, theta, dhr_dq, nvec, area
                 d = dhr_dq[c, b]
                 T[a, b] += (wa + da) * d
                 T[a, 4 + b] += ra * d
+
+
+
+# --- the tangent's adjoint on a chord factorisation, in compiled code ---------------------------------------------
+@njit(cache=True)
+def transposed_correction(prim_p, phia, phib, fixed, cavitation, p0, r0, ap0, at0, smw_tol, J0, Jt0, indptr,
+                          indices, Fp, Fi, Fd, Fv, perm, cells, urow, uval, minv, qslot, qcached, QT, qcount):
+    """Set up the low-rank correction of transposed solves with the chord factorisation LU0 of A0 for the columns
+    whose FB coefficients changed since it was made (A1 = A0 + U V^T, V = the unit vectors of the k changed cells,
+    U their column changes ``J0[:, c] dap + Jt0[:, c] dat`` without the feed rows): Sherman-Morrison-Woodbury on
+    the transpose, ``A1^-T = A0^-T - Q (I + U^T Q)^-1 U^T A0^-T`` with ``Q = A0^-T V`` (Hager 1989, SIAM Review
+    31). Fills cells (k,), urow/uval (k, 5) (rows and values of U's columns, row -1 unused), minv (k, k) = (I +
+    U^T Q)^-1, and keeps Q's columns A0^-T e_c per cell in QT (slot qslot[c], ``qcount[0]`` kept, emptied when
+    full; the caller empties it with each new factorisation). Returns k (0: nothing changed), or -1 when more
+    than ``cells`` holds changed or ``|det(I + U^T Q)| < 1e-12`` (the caller then factorises)."""
+    n = prim_p.shape[0]
+    kmax = cells.shape[0]
+    dap = np.empty(kmax)
+    dat = np.empty(kmax)
+    k = changed_columns(prim_p, phia, phib, fixed, cavitation, p0, r0, ap0, at0, smw_tol, cells, dap, dat)
+    if k <= 0:
+        return k
+    new = 0
+    for j in range(k):
+        if qslot[cells[j]] < 0:
+            new += 1
+    if qcount[0] + new > QT.shape[0]:      # bounded memory: start the kept columns again
+        for sl in range(qcount[0]):
+            qslot[qcached[sl]] = -1
+        qcount[0] = 0
+        new = k
+    if new > 0:
+        V = np.zeros((n, new))
+        m = 0
+        for j in range(k):
+            if qslot[cells[j]] < 0:
+                V[cells[j], m] = 1.0
+                m += 1
+        _lu_solve_columns_transposed(Fp, Fi, Fd, Fv, perm, V)
+        m = 0
+        for j in range(k):
+            c = cells[j]
+            if qslot[c] >= 0:
+                continue
+            sl = qcount[0]
+            qslot[c] = sl
+            qcached[sl] = c
+            for r in range(n):
+                QT[sl, r] = V[r, m]
+            qcount[0] += 1
+            m += 1
+    # U's columns, and M = I + U^T Q
+    M = np.zeros((k, k))
+    for i in range(k):
+        c = cells[i]
+        s = 0
+        for e in range(indptr[c], indptr[c + 1]):
+            r = indices[e]
+            if fixed[r]:
+                continue
+            u = J0[e] * dap[i] + Jt0[e] * dat[i]
+            urow[i, s] = r
+            uval[i, s] = u
+            s += 1
+            for j in range(k):
+                M[i, j] += u * QT[qslot[cells[j]], r]
+        for t in range(s, urow.shape[1]):
+            urow[i, t] = -1
+            uval[i, t] = 0.0
+        M[i, i] += 1.0
+    # inverse by Gauss-Jordan with partial pivoting; the determinant from its pivots
+    for i in range(k):
+        for j in range(k):
+            minv[i, j] = 1.0 if i == j else 0.0
+    det = 1.0
+    for j in range(k):
+        piv = j
+        for i in range(j + 1, k):
+            if abs(M[i, j]) > abs(M[piv, j]):
+                piv = i
+        d = M[piv, j]
+        if not (abs(d) > 0.0 and np.isfinite(d)):
+            return -1
+        if piv != j:
+            det = -det
+            for c in range(k):
+                M[j, c], M[piv, c] = M[piv, c], M[j, c]
+                minv[j, c], minv[piv, c] = minv[piv, c], minv[j, c]
+        det *= d
+        inv = 1.0 / d
+        for c in range(k):
+            M[j, c] *= inv
+            minv[j, c] *= inv
+        for i in range(k):
+            if i != j:
+                f = M[i, j]
+                if f != 0.0:
+                    for c in range(k):
+                        M[i, c] -= f * M[j, c]
+                        minv[i, c] -= f * minv[j, c]
+    if not (abs(det) >= 1e-12 and np.isfinite(det)):
+        return -1
+    return k
+
+
+@njit(cache=True)
+def corrected_solve_transposed(X, k, cells, urow, uval, minv, qslot, QT, Fp, Fi, Fd, Fv, perm):
+    """X (n, m) := A1^-T X in place, with the chord LU of A0 and the correction set up by
+    :func:`transposed_correction` (k changed cells; k = 0: the plain transposed solve)."""
+    n, m = X.shape
+    _lu_solve_columns_transposed(Fp, Fi, Fd, Fv, perm, X)
+    if k <= 0:
+        return
+    Y = np.zeros((k, m))
+    for i in range(k):
+        for t in range(urow.shape[1]):
+            r = urow[i, t]
+            if r < 0:
+                break
+            u = uval[i, t]
+            for c in range(m):
+                Y[i, c] += u * X[r, c]
+    Z = np.zeros((k, m))
+    for i in range(k):
+        for j in range(k):
+            f = minv[i, j]
+            for c in range(m):
+                Z[i, c] += f * Y[j, c]
+    for j in range(k):
+        sl = qslot[cells[j]]
+        for r in range(n):
+            q = QT[sl, r]
+            for c in range(m):
+                X[r, c] -= q * Z[j, c]
+
+
+@njit(cache=True)
+def adjoint_refine(W, G, start, indptr, indices, A, k, cells, urow, uval, minv, qslot, QT, Fp, Fi, Fd, Fv, perm,
+                   refine_tol, refine_rate, max_sweeps, predicted, info):
+    """The tangent's adjoint A^T W = G (W, G (n, m)) for the exact reduced matrix A (CSC values) by refinement
+    with the low-rank corrected chord factorisation (:func:`corrected_solve_transposed`), in one compiled call:
+    W starts from its own values when ``start`` (the previous evaluation's adjoint), else from A1^-T G; each
+    sweep adds A1^-T (G - A^T W) until the residual is below ``refine_tol`` of each column's G. Gives up
+    (returns 1; the caller factorises A) when a sweep does not shrink the residual by ``refine_rate``, when more
+    than ``predicted`` further sweeps are predicted at the observed rate, or after ``max_sweeps`` sweeps.
+    Returns 0 with W refined. info[0] := the sweeps taken (the solver's REFINE_* rules, see there)."""
+    n, m = G.shape
+    info[0] = 0.0
+    if not start:
+        for r in range(n):
+            for c in range(m):
+                W[r, c] = G[r, c]
+        corrected_solve_transposed(W, k, cells, urow, uval, minv, qslot, QT, Fp, Fi, Fd, Fv, perm)
+    res = np.empty((n, m))
+    last = np.inf
+    for sweep in range(max_sweeps):
+        rel = transposed_residual(indptr, indices, A, W, G, res)
+        if rel <= refine_tol:
+            return 0
+        if not rel <= refine_rate * last:       # not contracting (or not finite)
+            return 1
+        if sweep > 0:
+            rate = rel / last
+            if rate > 0.0 and math.log(refine_tol / rel) / math.log(rate) > predicted:
+                return 1
+        last = rel
+        corrected_solve_transposed(res, k, cells, urow, uval, minv, qslot, QT, Fp, Fi, Fd, Fv, perm)
+        for r in range(n):
+            for c in range(m):
+                W[r, c] += res[r, c]
+        info[0] += 1.0
+    return 1

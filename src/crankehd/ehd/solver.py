@@ -225,7 +225,18 @@ class _Film:
         self.smw_PT = np.zeros((SMW_MAX_CELLS, 2, n))
         self.smw_count = np.zeros(1, dtype=np.int64)
         self._smw_owner = None
-        self._q_owner, self._q_cols = None, {}    # the transposed correction's solves (_low_rank_transposed)
+        # the transposed correction (film.transposed_correction): its set-up per evaluation, and Q's columns A0^-T e_c
+        # kept per factorisation and cell (at most 5 x SMW_MAX_CELLS, then emptied: bounded memory)
+        self.q_cells = np.zeros(SMW_MAX_CELLS, dtype=np.int64)
+        self.q_urow = -np.ones((SMW_MAX_CELLS, 5), dtype=np.int64)
+        self.q_uval = np.zeros((SMW_MAX_CELLS, 5))
+        self.q_minv = np.zeros((SMW_MAX_CELLS, SMW_MAX_CELLS))
+        self.q_slot = -np.ones(n, dtype=np.int64)
+        self.q_cached = np.zeros(5 * SMW_MAX_CELLS, dtype=np.int64)
+        self.q_T = np.zeros((5 * SMW_MAX_CELLS, n))
+        self.q_count = np.zeros(1, dtype=np.int64)
+        self._q_owner = None
+        self._refine_info = np.zeros(1)
         self._adjoint_prev = None                  # the last tangent's adjoint: the next one starts from it
         prof = bearing.profile_array()
         if self.sealed:
@@ -414,46 +425,37 @@ class _Film:
             self.smw_count[0] = 0
             self._smw_owner = lu
 
+    def _transposed_correction(self, ctx, lu):
+        """Set up the low-rank correction of transposed solves with the chord factorisation LU0 of A0 in the
+        columns whose FB coefficients changed, as in the chord steps (:func:`film.transposed_correction`, kept Q
+        columns emptied with each new factorisation). Returns the number k of corrected columns, -1 when more than
+        SMW_MAX_CELLS columns changed or the small matrix is singular."""
+        J0, Jt0, ap0, at0 = lu.chord
+        if self._q_owner is not lu:
+            self.q_slot[self.q_cached[:self.q_count[0]]] = -1
+            self.q_count[0] = 0
+            self._q_owner = lu
+        sym = self.lin.sym
+        return K.transposed_correction(self.prim, self.phia, self.phib, ctx["fixed"], ctx["cavitation"], ctx["p0"],
+                                       ctx["r0"], ap0, at0, SMW_TOL, J0, Jt0, self.indptr, self.indices, sym.Fp,
+                                       sym.Fi, sym.Fd, lu.F, sym.perm, self.q_cells, self.q_urow, self.q_uval,
+                                       self.q_minv, self.q_slot, self.q_cached, self.q_T, self.q_count)
+
     def _low_rank_transposed(self, ctx, lu):
         """Transposed solves with the chord factorisation LU0 of A0 corrected, as in the chord steps, in the
-        columns whose FB coefficients changed (A1 = A0 + U V^T, see :func:`film.low_rank_correct`): a function
-        X -> A1^-T X (Sherman-Morrison-Woodbury, ``A1^-T = A0^-T - Q (I + U^T Q)^-1 U^T A0^-T``, Q = A0^-T V),
-        or None when more than SMW_MAX_CELLS columns changed or the small matrix is singular."""
-        J0, Jt0, ap0, at0 = lu.chord
-        cells = np.empty(SMW_MAX_CELLS, dtype=np.int64)
-        dap, dat = np.empty(SMW_MAX_CELLS), np.empty(SMW_MAX_CELLS)
-        k = K.changed_columns(self.prim, self.phia, self.phib, ctx["fixed"], ctx["cavitation"], ctx["p0"],
-                              ctx["r0"], ap0, at0, SMW_TOL, cells, dap, dat)
+        columns whose FB coefficients changed (A1 = A0 + U V^T, see :func:`film.transposed_correction`): a function
+        X -> A1^-T X (a new array), or None when more than SMW_MAX_CELLS columns changed or the small matrix is
+        singular. (The solver itself runs the whole refinement compiled, :func:`film.adjoint_refine`.)"""
+        k = self._transposed_correction(ctx, lu)
         if k < 0:
             return None
-        if k == 0:
-            return lambda X: _lu_solve_transposed(lu, X)
-        n = self.n
-        # Q's columns A0^-T e_c depend only on the factorisation and the cell: kept while the LU is (the next
-        # evaluations' tangents meet mostly the same changed cells)
-        if self._q_owner is not lu or len(self._q_cols) > 4 * SMW_MAX_CELLS:    # (bounded memory)
-            self._q_owner, self._q_cols = lu, {}
-        new = [c for c in cells[:k] if int(c) not in self._q_cols]
-        if new:
-            V = np.zeros((n, len(new)))
-            V[new, np.arange(len(new))] = 1.0
-            for c, col in zip(new, _lu_solve_transposed(lu, V).T):
-                self._q_cols[int(c)] = col.copy()
-        Q = np.column_stack([self._q_cols[int(c)] for c in cells[:k]])
-        U = np.zeros((n, k))
-        fixed = ctx["fixed"]
-        for j, c in enumerate(cells[:k]):
-            e = slice(self.indptr[c], self.indptr[c + 1])
-            rows = self.indices[e]
-            U[rows, j] = np.where(fixed[rows], 0.0, J0[e] * dap[j] + Jt0[e] * dat[j])
-        M = np.eye(k) + U.T @ Q
-        if not np.all(np.isfinite(M)) or abs(np.linalg.det(M)) < 1e-12:
-            return None
-        Minv = np.linalg.inv(M)
+        sym = self.lin.sym
 
         def solve(X):
-            X0 = _lu_solve_transposed(lu, X)
-            return X0 - Q @ (Minv @ (U.T @ X0))
+            Y = np.array(X, dtype=np.float64, order="C", copy=True).reshape(self.n, -1)
+            K.corrected_solve_transposed(Y, k, self.q_cells, self.q_urow, self.q_uval, self.q_minv, self.q_slot,
+                                         self.q_T, sym.Fp, sym.Fi, sym.Fd, lu.F, sym.perm)
+            return Y.reshape(np.shape(X))
         return solve
 
     def _solve_python(self, ctx, p, th, it0, lu, chord_ok, last, merit, edge, max_iter):
@@ -661,7 +663,7 @@ class _Film:
         """W with A^T W = G for the exact reduced matrix A of the converged state (self.A).
 
         With a chord (stale) factorisation the solve is refined against A -- W = W + LU^-T (G - A^T W), LU^-T with
-        the low-rank correction of the columns that changed (:meth:`_low_rank_transposed`), starting from the
+        the low-rank correction of the columns that changed (:func:`film.adjoint_refine`, compiled), starting from the
         previous evaluation's W -- until the residual is below REFINE_TOL of each column's G; a refinement that
         does not contract falls back to factorising A. (Measured on the benchmark orbit: that start left a
         residual of median 0.13, the chord factorisation's own solve LU^-T G about 1e-2, but the latter costs a
@@ -669,40 +671,55 @@ class _Film:
         W = None
         # a chord factorisation that contracted the Newton steps poorly is refreshed at the converged state: the
         # refinement would need many sweeps, and the next evaluations (nearby states) start from a good one
-        if not self.lu_exact:
-            solve_t = None
-            if self.chord_contraction <= REFRESH_CONTRACTION:
-                solve_t = (self._low_rank_transposed(ctx, lu) if isinstance(lu, FixedPatternLU)
-                           else lambda X: _lu_solve_transposed(lu, X))
-            if solve_t is not None:
-                prev = self._adjoint_prev
-                W = prev.copy() if prev is not None and prev.shape == G.shape else solve_t(G)
-                res = np.empty_like(G)
-                last = np.inf
-                for sweep in range(REFINE_SWEEPS):
-                    rel = K_transposed_residual(self.indptr, self.indices, self.A, W, G, res)
-                    if rel <= REFINE_TOL:
-                        break
-                    if not rel <= REFINE_RATE * last:    # not contracting (or not finite)
-                        W = None
-                        break
-                    if sweep > 0:
-                        # sweeps still needed at the observed rate: beyond REFINE_PREDICTED refactorising is cheaper
-                        rate = rel / last
-                        if rate > 0.0 and math.log(REFINE_TOL / rel) / math.log(rate) > REFINE_PREDICTED:
-                            W = None
-                            break
-                    last = rel
-                    W += solve_t(res)
-                    self.n_refine += 1
-                else:
-                    W = None
-            if W is None:
-                lu = self._exact_factor(ctx)
+        if not self.lu_exact and self.chord_contraction <= REFRESH_CONTRACTION:
+            prev = self._adjoint_prev
+            if isinstance(lu, FixedPatternLU):
+                W = self._adjoint_compiled(ctx, lu, G, prev)
+            else:
+                W = self._adjoint_python(lambda X: _lu_solve_transposed(lu, X), G, prev)
         if W is None:
+            if not self.lu_exact:
+                lu = self._exact_factor(ctx)
             W = _lu_solve_transposed(lu, G)
         self._adjoint_prev = W
         return W
+
+    def _adjoint_compiled(self, ctx, lu, G, prev):
+        """The refinement of :meth:`_adjoint` with the low-rank corrected chord LU in one compiled call
+        (:func:`film.adjoint_refine`); None when it gives up."""
+        k = self._transposed_correction(ctx, lu)
+        if k < 0:
+            return None
+        start = prev is not None and prev.shape == G.shape
+        W = prev.copy() if start else np.empty_like(G)
+        sym = self.lin.sym
+        info = self._refine_info
+        status = K.adjoint_refine(W, G, start, self.indptr, self.indices, self.A, k, self.q_cells, self.q_urow,
+                                  self.q_uval, self.q_minv, self.q_slot, self.q_T, sym.Fp, sym.Fi, sym.Fd, lu.F,
+                                  sym.perm, REFINE_TOL, REFINE_RATE, REFINE_SWEEPS, REFINE_PREDICTED, info)
+        self.n_refine += int(info[0])
+        return W if status == 0 else None
+
+    def _adjoint_python(self, solve_t, G, prev):
+        """The refinement of :meth:`_adjoint` with a SuperLU chord factorisation (solve_t: X -> LU^-T X)."""
+        W = prev.copy() if prev is not None and prev.shape == G.shape else solve_t(G)
+        res = np.empty_like(G)
+        last = np.inf
+        for sweep in range(REFINE_SWEEPS):
+            rel = K_transposed_residual(self.indptr, self.indices, self.A, W, G, res)
+            if rel <= REFINE_TOL:
+                return W
+            if not rel <= REFINE_RATE * last:    # not contracting (or not finite)
+                return None
+            if sweep > 0:
+                # sweeps still needed at the observed rate: beyond REFINE_PREDICTED refactorising is cheaper
+                rate = rel / last
+                if rate > 0.0 and math.log(REFINE_TOL / rel) / math.log(rate) > REFINE_PREDICTED:
+                    return None
+            last = rel
+            W += solve_t(res)
+            self.n_refine += 1
+        return None
 
     def tangent(self, ctx, p, th, lu, friction=False):
         """d(force, moment)/d(position, tilt) and /d(velocity, tilt rate) from the converged linearisation, and

@@ -3,7 +3,7 @@
 
 Run: /work/main/.venv/bin/python benchmarks/cycle.py [--grid 90x24] [--step-deg 0.5] [--degrees 720]
      [--crankshaft rigid|flexible] [--modes 20] [--friction-tangent] [--newton-abs-tolerance N]
-     [--tangent-every N] [--linear-solver EXUdense|EigenDense] [--film-processes 0|1]
+     [--tangent-every N] [--linear-solver EXUdense|EigenDense] [--film-processes auto|0|1]
 Default: the settings of ``crankehd run`` with no options (read from its argument parser: grid, step, crankshaft,
 modes; the coupling and Newton settings are those of ``run_cycles`` and ``Integrator``), one full 720 deg cycle
 after a 20 deg run-in (not timed: Numba compilation, the journals settle). ``--crankshaft flexible --modes 20`` is
@@ -32,7 +32,7 @@ from crankehd.config import load_engine
 from crankehd.ehd import FilmSolver
 from crankehd.errors import ConvergenceError
 from crankehd.loads import curve_for
-from crankehd.mbs.coupling import EHDBearings
+from crankehd.mbs.coupling import EHDBearings, check_film_processes, remote_bearings
 from crankehd.mbs.cycle import run_cycles
 from crankehd.mbs.model import build_crank_train
 from crankehd.mbs.simulate import Integrator
@@ -50,7 +50,7 @@ def run_defaults():
     # the command maps "no --modes" to its DEFAULT_MODES (0 = the full Craig-Bampton basis)
     modes = cli.modes if cli.modes is not None else getattr(cli_run, "DEFAULT_MODES", None)
     return {"grid": cli.grid, "step_deg": cli.step_deg, "crankshaft": cli.crankshaft, "modes": modes,
-            "tangent_every": kw["tangent_every"], "film_processes": kw.get("film_processes", 0)}
+            "tangent_every": kw["tangent_every"], "film_processes": str(kw.get("film_processes", 0))}
 
 
 def child_usage(law):
@@ -92,8 +92,9 @@ def main():
     ap.add_argument("--newton-abs-tolerance", type=float, default=None,
                     help="Newton residual tolerance (N), default that of Integrator")
     ap.add_argument("--linear-solver", default=None, help="Exudyn linear solver, default that of Integrator")
-    ap.add_argument("--film-processes", type=int, default=d["film_processes"],
-                    help="1: the films of MB2 and MB4 in a second process (EHDBearings(film_processes=1))")
+    ap.add_argument("--film-processes", choices=["auto", "0", "1"], default=d["film_processes"],
+                    help="1: the films of MB2-MB4 in a second process (EHDBearings(film_processes=1)); auto: "
+                         "1 on a second core (the default of crankehd run)")
     ap.add_argument("--friction-tangent", action="store_true",
                     help="add the finite-difference friction row and spin column to the connector tangent")
     args = ap.parse_args()
@@ -108,7 +109,7 @@ def main():
     model = build_crank_train(engine, curve, 1600.0, start_angle_deg=-RUN_IN_DEG, crankshaft=args.crankshaft,
                               reduced=reduced)
     law = EHDBearings([FilmSolver(b, oil) for b in bearings], friction_tangent=args.friction_tangent,
-                      tangent_every=args.tangent_every, film_processes=args.film_processes)
+                      tangent_every=args.tangent_every, film_processes=check_film_processes(args.film_processes))
     options = {}
     if args.newton_abs_tolerance is not None:
         options["newton_abs_tolerance"] = args.newton_abs_tolerance
@@ -150,7 +151,9 @@ def main():
           f"{grid[0]}x{grid[1]}, step {args.step_deg:g} deg, tangent every {law.tangent_every} steps, Newton "
           f"tolerance {integ.settings.timeIntegration.newton.absoluteTolerance:g} N, linear solver "
           f"{integ.settings.linearSolver.solverType}, friction tangent {'on' if law.friction_tangent else 'off'}, "
-          f"film processes {'2 (MB2, MB4 in the second; CPU and memory: both)' if law.film_processes else '1'}")
+          f"film processes {args.film_processes}: "
+          + (f"2 (MB{', MB'.join(str(i + 1) for i in remote_bearings(n))} in the second; CPU and memory: both)"
+             if law.film_processes else "1"))
     if failed:
         print(f"  FAILED after {done_deg:.0f} deg: {failed}")
     print(f"  measured {done_deg:g} deg: {wall:.1f} s wall, {cpu:.1f} s CPU, {steps} steps "

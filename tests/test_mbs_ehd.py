@@ -105,7 +105,7 @@ def test_cli_run_short(tmp_path):
 
 
 def test_cli_run_film_processes_gives_the_same_cycle(tmp_path):
-    """``crankehd run --film-processes 1`` (MB2 and MB4 in a second process) writes the same bearing table as the
+    """``crankehd run --film-processes 1`` (MB2-MB4 in a second process) writes the same bearing table as the
     serial run: within 1e-6 relative, far inside the multibody Newton's 10 N tolerance (measured 4.5e-9 at 24x5:
     the two runs' film solves differ in round-off)."""
     import pandas as pd
@@ -228,7 +228,7 @@ def test_pressure_map_is_the_peak_state(fired_run):
 
 
 def test_film_process_gives_the_same_films(engine):
-    """MB2 and MB4 solved in a second process (EHDBearings(film_processes=1)) give the same coupled run as all
+    """MB2-MB4 solved in a second process (EHDBearings(film_processes=1)) give the same coupled run as all
     films in this process: bearing forces, friction torques and film results of every step equal to 1e-12."""
     def run(processes):
         model = build_crank_train(engine, curve_for(engine, 1600.0), 1600.0, start_angle_deg=170.0)
@@ -276,3 +276,66 @@ def test_analytic_friction_row_matches_finite_differences(engine):
         scale = np.abs(f).max()
         assert scale > 0.0
         np.testing.assert_allclose(a, f, rtol=0.0, atol=0.005 * scale)
+
+
+def test_bearing_states_equal_the_connector_outputs(engine):
+    """The bearing states read from the journal markers (EHDBearings.states, the fast path) equal Exudyn's own
+    connector outputs (displacement, velocity, angular velocity, and the tilts of its Tait-Bryan rotation) at
+    every Newton residual, on the flexible crank's super-element markers; and the states kept from the last
+    residual (accepted_states, used by the recording) equal those read again after the step. Measured: 0 and
+    5e-20 rad (round-off of the angle formula)."""
+    import exudyn as exu
+
+    from crankehd.fem.reduced import reduced_crankshaft
+
+    OT = exu.OutputVariableType
+    model = build_crank_train(engine, curve_for(engine, 1600.0), 1600.0, start_angle_deg=170.0,
+                              crankshaft="flexible", reduced=reduced_crankshaft(engine, modes=20))
+    law = _ehd(engine, grid=(24, 5))
+    integ = Integrator(model, law, step_deg=1.0)
+    assert law._marker_states is not None  # the fast path is the one in use
+    mbs = model.mbs
+    worst = {"u": 0.0, "theta": 0.0, "v": 0.0, "w": 0.0, "accepted": 0.0}
+    checks = [0, 0]
+    update, commit = law.update, law.commit
+
+    def checked_update(t):
+        for c, (u, th, v, w) in zip(model.bearing_connectors, law.states()):
+            ref = [np.asarray(mbs.GetObjectOutput(c, o)) for o in
+                   (OT.DisplacementLocal, OT.Rotation, OT.VelocityLocal, OT.AngularVelocityLocal)]
+            for key, a, b in (("u", u, ref[0]), ("theta", th[:2], ref[1][:2]), ("v", v, ref[2]), ("w", w, ref[3])):
+                worst[key] = max(worst[key], float(np.abs(np.asarray(a) - b).max()))
+        checks[0] += 1
+        update(t)
+
+    def checked_commit(t):
+        for kept, read in zip(law.accepted_states(), law.states()):
+            for a, b in zip(kept, read):
+                worst["accepted"] = max(worst["accepted"], float(np.abs(np.asarray(a) - np.asarray(b)).max()))
+        checks[1] += 1
+        commit(t)
+
+    law.update, law.commit = checked_update, checked_commit
+    integ.advance(4.0)
+    assert checks[0] >= 8 and checks[1] >= 4
+    assert worst["u"] <= 1e-15 and worst["v"] <= 1e-12 and worst["w"] <= 1e-12, worst
+    assert worst["theta"] <= 1e-15, worst
+    assert worst["accepted"] == 0.0, worst
+
+
+def test_film_processes_choice():
+    """film_processes: 0, 1 or "auto" (1 on a second core outside a parallel worker); anything else is an
+    InputError naming the field; the second process takes the inner bearings."""
+    import os
+
+    from crankehd.errors import InputError
+    from crankehd.mbs.coupling import auto_film_processes, check_film_processes, remote_bearings
+
+    assert check_film_processes(0) == 0 and check_film_processes(1) == 1 and check_film_processes("1") == 1
+    expected = 1 if len(os.sched_getaffinity(0)) >= 2 else 0
+    assert auto_film_processes() == expected == check_film_processes("auto")
+    for bad in (2, -1, "two", True, 0.5):
+        with pytest.raises(InputError, match="film_processes"):
+            check_film_processes(bad)
+    assert remote_bearings(5) == [1, 2, 3]
+    assert remote_bearings(2) == [1]

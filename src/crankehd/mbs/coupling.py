@@ -93,6 +93,38 @@ def check_friction_torque(name, bearing, result, max_friction_coefficient=MAX_FR
             f"oil's limiting shear stress gave this; see crankehd.mbs.coupling.friction_torque_bound)")
 
 
+def _marker_state_plan(model):
+    """[(connector, journal marker, shell position)] for reading the bearing states from the journal markers, or
+    None where that would not give the connector's own quantities.
+
+    Why: a connector output costs ~30-35 us (Exudyn evaluates both markers' data for each), a marker's position or
+    velocity ~3-6 us and its rotation matrix ~5-13 us (measured on the flexible crank's super-element markers); the
+    states are read five times per Newton residual. With the shell marker on the ground (fixed, not rotated) and
+    identity marker rotations, the connector's displacement and velocity are the journal marker's position minus
+    the shell centre and its velocity, and its rotation the Tait-Bryan (x-y-z) angles of the marker's rotation
+    matrix. The angular velocity stays the connector's own output: the super-element marker's AngularVelocity
+    output differs from what the connector uses (measured 0.3 rad/s in the tilt components).
+    Equality with the connector outputs is tested (tests/test_mbs_ehd.py).
+    """
+    mbs = model.mbs
+    plan = []
+    for c in model.bearing_connectors:
+        obj = mbs.GetObject(c)
+        m0, m1 = obj["markerNumbers"]
+        marker0 = mbs.GetMarker(m0)
+        identity = np.eye(3)
+        if (marker0.get("markerType") != "BodyRigid" or mbs.GetObject(marker0["bodyNumber"])["objectType"] != "Ground"
+                or not np.array_equal(np.asarray(obj["rotationMarker0"]), identity)
+                or not np.array_equal(np.asarray(obj["rotationMarker1"]), identity)
+                or bool(obj.get("useIntrinsicFormulation", False))):
+            return None
+        ground = mbs.GetObject(marker0["bodyNumber"])
+        shell = (np.asarray(ground.get("referencePosition", np.zeros(3)), dtype=float)
+                 + np.asarray(marker0["localPosition"], dtype=float))
+        plan.append((c, m1, shell))
+    return plan
+
+
 def _film_worker(fd):
     """Body of a film process (:class:`FilmProcess`), on the socket ``fd``: receives the specs of its
     solvers, builds one FilmSolver per ``(index, spec)``, then answers ``(operation, payload)`` requests in order
@@ -163,24 +195,42 @@ class FilmProcess:
         theirs.close()
         self._conn = Connection(os.dup(mine.fileno()))
         mine.close()
-        self.pending = False
+        self._unanswered = 0
         self._conn.send(specs)
         for i, s in solvers.items():
             self.call("restore", (i, s.history()))
 
+    @property
+    def pending(self):
+        """True while requests are unanswered."""
+        return self._unanswered > 0
+
     def submit(self, op, payload):
+        """Send a request; its answer is read by the next :meth:`collect`."""
         self._conn.send((op, payload))
-        self.pending = True
+        self._unanswered += 1
+
+    def post(self, op, payload):
+        """Send a request whose answer nobody waits for (the commit after a step): the next :meth:`collect`
+        reads it first, and raises its error, if any. Saves a round trip per step; the process does that work
+        while this one runs Exudyn."""
+        self.submit(op, payload)
 
     def collect(self):
+        """Read the answers of all unanswered requests; return the last one's result (raise the first error)."""
+        error, out = None, None
         try:
-            ok, out = self._conn.recv()
+            while self._unanswered > 0:
+                ok, value = self._conn.recv()
+                self._unanswered -= 1
+                if not ok and error is None:
+                    error = value
+                out = value
         except EOFError:
+            self._unanswered = 0
             raise ConvergenceError(f"the film process ended (exit code {self.process.poll()})") from None
-        finally:
-            self.pending = False
-        if not ok:
-            raise out
+        if error is not None:
+            raise error
         return out
 
     def call(self, op, payload):
@@ -222,25 +272,93 @@ class RemoteFilm:
 
     @property
     def film_temperature(self):
+        if not self.thermal:  # constant (the supply temperature): asked per recorded row, no round trip
+            if not hasattr(self, "_temperature"):
+                self._temperature = self.process.call("film_temperature", self.index)
+            return self._temperature
         return self.process.call("film_temperature", self.index)
+
+
+def auto_film_processes():
+    """The ``film_processes="auto"`` choice: 1 when this process may run on at least two cores and is not itself
+    a worker of a parallel run (a ``multiprocessing`` child or a Dask worker, where the other cores already run
+    other design points), else 0."""
+    import multiprocessing
+    import os
+    import sys
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    if cores < 2 or multiprocessing.parent_process() is not None:
+        return 0
+    if "distributed" in sys.modules:
+        try:
+            sys.modules["distributed"].get_worker()
+            return 0
+        except (ValueError, AttributeError):
+            pass
+    return 1
+
+
+def check_film_processes(film_processes):
+    """``film_processes`` as 0 or 1: 0, 1 or "auto" (:func:`auto_film_processes`); else InputError."""
+    if isinstance(film_processes, str) and film_processes.strip().lower() == "auto":
+        return auto_film_processes()
+    if isinstance(film_processes, str) and film_processes.strip() in ("0", "1"):
+        return int(film_processes)
+    if not isinstance(film_processes, bool) and film_processes in (0, 1):
+        return int(film_processes)
+    raise InputError(f"film_processes = {film_processes!r}: allowed 0, 1 or 'auto'")
+
+
+def remote_bearings(n):
+    """Indices of the bearings whose films the second film process solves (``film_processes=1``): all but the
+    two outer ones (MB2-MB4 of five), so that this process solves MB1 and MB5 besides the Exudyn glue.
+
+    Why (measured, 1600 rpm fired, flexible crank, 90x24, one full cycle, serial, load ~2.5): film time per
+    cycle MB1 19.1 s, MB2 16.4, MB3 16.7, MB4 16.7, MB5 17.9 (the outer journals tilt most). Summed per Newton
+    residual, max(this process's films + 0.6 ms glue, the other's films) came to 59.0 s with MB2, MB4 remote
+    (the former split), 54.9 s with MB2-MB4 (the best of all 25 splits of 1-3 bearings; 54.4 s for the best
+    split chosen anew every 20 residuals from the previous 20)."""
+    if n < 3:
+        return list(range(1, n))
+    return list(range(1, n - 1))
 
 
 class _BearingLaw:
     def install(self, model):
         self.model = model
         self.n = len(model.bearing_connectors)
+        self._marker_states = _marker_state_plan(model)
 
     def states(self):
-        """(u, theta, v, w) per bearing from the connectors at the current configuration (block frame)."""
+        """(u, theta, v, w) per bearing at the current configuration (block frame): the connector's
+        displacement, Tait-Bryan rotation, velocity and angular velocity (see :func:`_marker_state_plan`)."""
         import exudyn as exu
         mbs = self.model.mbs
+        OT = exu.OutputVariableType
         out = []
-        for c in self.model.bearing_connectors:
-            out.append((np.asarray(mbs.GetObjectOutput(c, exu.OutputVariableType.DisplacementLocal)),
-                        np.asarray(mbs.GetObjectOutput(c, exu.OutputVariableType.Rotation)),
-                        np.asarray(mbs.GetObjectOutput(c, exu.OutputVariableType.VelocityLocal)),
-                        np.asarray(mbs.GetObjectOutput(c, exu.OutputVariableType.AngularVelocityLocal))))
+        plan = getattr(self, "_marker_states", None)
+        if plan is None:
+            for c in self.model.bearing_connectors:
+                out.append((np.asarray(mbs.GetObjectOutput(c, OT.DisplacementLocal)),
+                            np.asarray(mbs.GetObjectOutput(c, OT.Rotation)),
+                            np.asarray(mbs.GetObjectOutput(c, OT.VelocityLocal)),
+                            np.asarray(mbs.GetObjectOutput(c, OT.AngularVelocityLocal))))
+            return out
+        for c, m, p0 in plan:
+            u = np.asarray(mbs.GetMarkerOutput(m, OT.Position)) - p0
+            a = mbs.GetMarkerOutput(m, OT.RotationMatrix)  # row-major 3x3, block frame
+            th = np.array([math.atan2(-a[5], a[8]), math.atan2(a[2], math.hypot(a[0], a[1])),
+                           math.atan2(-a[1], a[0])])
+            out.append((u, th, np.asarray(mbs.GetMarkerOutput(m, OT.Velocity)),
+                        np.asarray(mbs.GetObjectOutput(c, OT.AngularVelocityLocal))))
         return out
+
+    def accepted_states(self):
+        """(u, theta, v, w) per bearing at the accepted state of the step just taken (the post-step function)."""
+        return self.states()
 
     def connector_forces(self):
         """(n, 6) force and torque of each journal on its shell from the connector law (block frame)."""
@@ -320,14 +438,12 @@ class EHDBearings(_BearingLaw):
     max_friction_coefficient : float or None
         Plausibility bound of every accepted film's friction torque (:func:`friction_torque_bound`), in (0, 10];
         None: no check. An accepted step beyond it raises :class:`ConvergenceError` naming the bearing.
-    film_processes : int
-        0 (default): all films in this process. 1: the films of MB2 and MB4 in a second process
-        (:class:`FilmProcess`), solved at the same time as the others (results identical). It pays only on a
-        free second core: the film solves are ~75 % of the flexible 90x24 cycle's CPU time, so the estimate is
-        a third less wall time; measured on the shared 2-core machine at load 4.3-5 (A/B/A/B on one frozen
-        tree, 200 deg of the 90x24 cycle): 102.6 and 113.5 s per cycle against 106.2 and 118.6 s serial, CPU
-        (both processes) 91.9 and 77.9 s against 75.5 and 77.6 s. The second process adds ~0.3 GB. Call
-        :meth:`close` (or drop the object) to end it.
+    film_processes : 0, 1 or "auto"
+        0 (default): all films in this process. 1: the films of the inner bearings (MB2-MB4,
+        :func:`remote_bearings`) in a second process (:class:`FilmProcess`), solved at the same time as MB1 and
+        MB5 here (results identical). "auto": :func:`auto_film_processes` (1 on a second core, 0 in a worker of
+        a parallel run). It pays only on a free second core: the film solves are ~70-80 % of the flexible
+        90x24 cycle. The second process adds ~0.2-0.3 GB. Call :meth:`close` (or drop the object) to end it.
     """
 
     def __init__(self, solvers, *, tangent_every=4, slow_newton=4, tangent_move=0.01, friction_tangent=False,
@@ -358,7 +474,7 @@ class EHDBearings(_BearingLaw):
         self.D = [np.zeros((6, 6)) for _ in self.solvers]
         self.K_inv = [None] * len(self.solvers)  # inverse of K[TANGENT_IDX, TANGENT_IDX], set with the tangent
         self._idx = np.array(TANGENT_IDX)
-        self.film_processes = int(check_range("film_processes", film_processes, 0, 1))
+        self.film_processes = check_film_processes(film_processes)
         self.process = None
         self.remote = []  # indices of the bearings whose films are solved in the film process
 
@@ -379,8 +495,7 @@ class EHDBearings(_BearingLaw):
             self.torque_loads.append(mbs.AddLoad(ii.LoadTorqueVector(markerNumber=m, loadVector=[0.0, 0.0, 0.0])))
         self._exu = exu
         if self.film_processes and self.process is None and len(self.solvers) > 1:
-            # the even bearings (MB2, MB4: the most loaded, the slowest films) go to the second process
-            self.remote = list(range(1, len(self.solvers), 2))
+            self.remote = remote_bearings(len(self.solvers))
             self.process = FilmProcess({i: self.solvers[i] for i in self.remote})
             for i in self.remote:
                 self.solvers[i] = RemoteFilm(self.process, i, self.solvers[i])
@@ -680,12 +795,21 @@ class EHDBearings(_BearingLaw):
             if i not in self.remote:
                 s.commit()
         if self.remote:
-            self.process.call("commit", self.remote)
+            self.process.post("commit", self.remote)
         self.t_commit = t
         self.steps += 1
         if self.steps % max(self.tangent_every, 1) == 0 or self.residuals_this_step > self.slow_newton:
             self.need_tangent = True
         self.residuals_this_step = 0
+
+    def accepted_states(self):
+        """The states of the last Newton residual, which is the accepted one (Exudyn stops Newton on a residual
+        below tolerance and accepts that iterate; the films committed are those of the same residual), so the
+        post-step recording reads no connector again (5 x 4 Exudyn outputs per step). Equality with
+        :meth:`states` is tested."""
+        if any(j is None for j in self.journal):
+            return self.states()
+        return [(u, th, v, w) for (u, th, v, w, _) in self.journal]
 
     def bearing_forces(self):
         """(n, 6): force and moment of each journal on its shell (N, N m), block frame, incl. the thrust part."""

@@ -106,7 +106,7 @@ def run_cycles(engine, speed_rpm, curve, *, bearings="ehd", crankshaft="flexible
                max_cycles=4, tolerance=0.01, out_dir=None, progress=False, model_path="", pressure_label="",
                tangent_every=4, thermal=False, on_cycle=None, cycle_deg=CYCLE_DEG, run_in_deg=90.0,
                viscosity=None, radial_clearance=None, reduced=None, modal_damping_ratio=None, step_control=None,
-               film_processes=0):
+               film_processes="auto"):
     """Run the coupled crank-train simulation to the periodic state; return (CycleResult, info dict).
 
     Parameters
@@ -150,11 +150,13 @@ def run_cycles(engine, speed_rpm, curve, *, bearings="ehd", crankshaft="flexible
     step_control : dict or None
         Extra keyword arguments of :class:`crankehd.mbs.simulate.Integrator` (e.g. ``min_step_deg``,
         ``thin_film_ratio``, ``chunk_deg``).
-    film_processes : int
-        0 (default) or 1: solve the films of MB2 and MB4 in a second process
-        (:class:`crankehd.mbs.coupling.EHDBearings`), identical results; on an otherwise idle second core the
-        1600 rpm fired cycle took 75.6 s instead of 93.8 s (benchmarks/cycle.py, load 1.1-1.8). Leave it 0 when
-        the cores are busy anyway (designs of experiments run points in parallel).
+    film_processes : "auto" (default), 0 or 1
+        1: solve the films of MB2-MB4 in a second process (:class:`crankehd.mbs.coupling.EHDBearings`, identical
+        results) while this one solves MB1, MB5 and the multibody step; "auto" chooses 1 when a second core is
+        there and this is not a worker of a parallel run (:func:`crankehd.mbs.coupling.auto_film_processes`),
+        else 0. Benchmark (benchmarks/cycle.py, 1600 rpm fired, flexible 90x24, quiet machine): 93.8 s per
+        cycle serial, 63.9 s with the former MB2/MB4 split, see the issue note for the present numbers. Pass 0
+        when the cores are busy anyway (designs of experiments run points in parallel).
     """
     from ..analysis.cycle import CycleRecorder, write_cycle_result
     from .coupling import EHDBearings, LinearBearings
@@ -163,8 +165,8 @@ def run_cycles(engine, speed_rpm, curve, *, bearings="ehd", crankshaft="flexible
 
     if crankshaft not in ("rigid", "flexible"):
         raise InputError(f"crankshaft = {crankshaft!r}: allowed 'rigid' or 'flexible'")
-    if film_processes not in (0, 1):
-        raise InputError(f"film_processes = {film_processes!r}: allowed 0 or 1")
+    from .coupling import check_film_processes
+    film_processes = check_film_processes(film_processes)
     if bearings not in ("ehd", "linear"):
         raise InputError(f"bearings = {bearings!r}: allowed 'ehd' or 'linear'")
     max_cycles = int(check_range("max_cycles", max_cycles, 1, 50))

@@ -151,7 +151,7 @@ class Integrator:
         forces = self.law.bearing_forces()
         journal, rates, power = [], [], []
         from .coupling import journal_axis_rate
-        for i, (u, th, v, w) in enumerate(self.law.states()):
+        for i, (u, th, v, w) in enumerate(self.law.accepted_states()):
             tr = journal_axis_rate(th, w)
             journal.append([u[0], u[1], th[0], th[1]])
             rates.append([v[0], v[1], v[2], tr[0], tr[1]])

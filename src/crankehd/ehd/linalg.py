@@ -254,6 +254,14 @@ def symbolic(nt, nz, sealed, indptr, indices, ordering=ORDERING) -> Symbolic:
 
 
 # --- numeric -------------------------------------------------------------------------------------------------------
+# The numeric LU's inner loops and the triangular solves index with unsigned integers (``_U(p)``, ``_U(Fi[q])``):
+# a signed index makes Numba emit the negative-index wrap-around (a compare and select per access), which in these
+# gather/scatter loops cost 25-40 % of the time (measured at 90x24: 1-column transposed solve 60 -> 37 us, forward
+# 67 -> 45 us). The values are non-negative by construction (pattern positions and cell numbers), so the results
+# are bit-identical.
+_U = np.uint64
+
+
 @njit(cache=True)
 def _numeric_lu(Fp, Fi, Fd, sn_end, amap, avals, pivot_tol, F, x, tmp):
     """Left-looking LU without pivoting into the combined storage F (unit-lower L below, U on and above).
@@ -271,7 +279,7 @@ def _numeric_lu(Fp, Fi, Fd, sn_end, amap, avals, pivot_tol, F, x, tmp):
     for j in range(n):
         p0, pd, p1 = Fp[j], Fd[j], Fp[j + 1]
         for p in range(p0, p1):
-            x[Fi[p]] = F[p]
+            x[_U(Fi[_U(p)])] = F[_U(p)]
         # x := L(0:j, 0:j) \ a_j restricted to the U rows (ascending order is a topological order). Consecutive
         # U rows k..k+g-1 of one supernode (columns whose L patterns nest: rows {c+1..} + common rows) are applied
         # as a block: a small triangular solve, then one dense accumulation and one scatter for the common rows.
@@ -285,7 +293,8 @@ def _numeric_lu(Fp, Fi, Fd, sn_end, amap, avals, pivot_tol, F, x, tmp):
                 xk = x[k]
                 if xk != 0.0:
                     for q in range(Fd[k] + 1, Fp[k + 1]):
-                        x[Fi[q]] -= F[q] * xk
+                        uq = _U(q)
+                        x[_U(Fi[uq])] -= F[uq] * xk
             else:
                 for c in range(k, k + g - 1):
                     xc = x[c]
@@ -306,10 +315,10 @@ def _numeric_lu(Fp, Fi, Fd, sn_end, amap, avals, pivot_tol, F, x, tmp):
                         if xc != 0.0:
                             base = Fp[c + 1] - t
                             for r in range(t):
-                                tmp[r] += F[base + r] * xc
+                                tmp[_U(r)] += F[_U(base + r)] * xc
                     rb = Fp[last + 1] - t
                     for r in range(t):
-                        x[Fi[rb + r]] -= tmp[r]
+                        x[_U(Fi[_U(rb + r)])] -= tmp[_U(r)]
             p += g
         piv = x[j]
         cmax = 0.0
@@ -334,25 +343,29 @@ def _numeric_lu(Fp, Fi, Fd, sn_end, amap, avals, pivot_tol, F, x, tmp):
     return -1, ratio
 
 
+
+
 @njit(cache=True)
 def _lu_solve_inplace(Fp, Fi, Fd, F, perm, b, y):
     """y := (P A P^T)^-1 P b, then scattered back: returns x with A x = b in ``b``'s numbering (into b)."""
     n = Fd.shape[0]
     for j in range(n):
-        y[j] = b[perm[j]]
+        y[_U(j)] = b[_U(perm[_U(j)])]
     for j in range(n):                     # L y = P b (unit lower)
-        yj = y[j]
+        yj = y[_U(j)]
         if yj != 0.0:
-            for p in range(Fd[j] + 1, Fp[j + 1]):
-                y[Fi[p]] -= F[p] * yj
+            for p in range(Fd[_U(j)] + 1, Fp[_U(j + 1)]):
+                q = _U(p)
+                y[_U(Fi[q])] -= F[q] * yj
     for j in range(n - 1, -1, -1):         # U z = y
-        yj = y[j] / F[Fd[j]]
-        y[j] = yj
+        yj = y[_U(j)] / F[_U(Fd[_U(j)])]
+        y[_U(j)] = yj
         if yj != 0.0:
-            for p in range(Fp[j], Fd[j]):
-                y[Fi[p]] -= F[p] * yj
+            for p in range(Fp[_U(j)], Fd[_U(j)]):
+                q = _U(p)
+                y[_U(Fi[q])] -= F[q] * yj
     for j in range(n):
-        b[perm[j]] = y[j]
+        b[_U(perm[_U(j)])] = y[_U(j)]
 
 
 @njit(cache=True)
@@ -363,25 +376,27 @@ def _lu_solve_columns(Fp, Fi, Fd, F, perm, B):
     Y = np.empty((n, m))
     for j in range(n):
         for c in range(m):
-            Y[j, c] = B[perm[j], c]
+            Y[_U(j), _U(c)] = B[_U(perm[_U(j)]), _U(c)]
     for j in range(n):
-        for p in range(Fd[j] + 1, Fp[j + 1]):
-            i = Fi[p]
-            f = F[p]
+        for p in range(Fd[_U(j)] + 1, Fp[_U(j + 1)]):
+            q = _U(p)
+            i = _U(Fi[q])
+            f = F[q]
             for c in range(m):
-                Y[i, c] -= f * Y[j, c]
+                Y[i, _U(c)] -= f * Y[_U(j), _U(c)]
     for j in range(n - 1, -1, -1):
-        inv = 1.0 / F[Fd[j]]
+        inv = 1.0 / F[_U(Fd[_U(j)])]
         for c in range(m):
-            Y[j, c] *= inv
-        for p in range(Fp[j], Fd[j]):
-            i = Fi[p]
-            f = F[p]
+            Y[_U(j), _U(c)] *= inv
+        for p in range(Fp[_U(j)], Fd[_U(j)]):
+            q = _U(p)
+            i = _U(Fi[q])
+            f = F[q]
             for c in range(m):
-                Y[i, c] -= f * Y[j, c]
+                Y[i, _U(c)] -= f * Y[_U(j), _U(c)]
     for j in range(n):
         for c in range(m):
-            B[perm[j], c] = Y[j, c]
+            B[_U(perm[_U(j)]), _U(c)] = Y[_U(j), _U(c)]
 
 
 @njit(cache=True)
@@ -392,31 +407,35 @@ def _lu_solve_transposed4(Fp, Fi, Fd, F, perm, B):
     Y = np.empty((n, 4))
     for j in range(n):
         for c in range(4):
-            Y[j, c] = B[perm[j], c]
+            Y[_U(j), _U(c)] = B[_U(perm[_U(j)]), _U(c)]
     for j in range(n):
-        a0, a1, a2, a3 = Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3]
-        for p in range(Fp[j], Fd[j]):
-            i = Fi[p]
-            f = F[p]
+        uj = _U(j)
+        a0, a1, a2, a3 = Y[uj, 0], Y[uj, 1], Y[uj, 2], Y[uj, 3]
+        for p in range(Fp[uj], Fd[uj]):
+            q = _U(p)
+            i = _U(Fi[q])
+            f = F[q]
             a0 -= f * Y[i, 0]
             a1 -= f * Y[i, 1]
             a2 -= f * Y[i, 2]
             a3 -= f * Y[i, 3]
-        inv = 1.0 / F[Fd[j]]
-        Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3] = a0 * inv, a1 * inv, a2 * inv, a3 * inv
+        inv = 1.0 / F[_U(Fd[uj])]
+        Y[uj, 0], Y[uj, 1], Y[uj, 2], Y[uj, 3] = a0 * inv, a1 * inv, a2 * inv, a3 * inv
     for j in range(n - 1, -1, -1):
-        a0, a1, a2, a3 = Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3]
-        for p in range(Fd[j] + 1, Fp[j + 1]):
-            i = Fi[p]
-            f = F[p]
+        uj = _U(j)
+        a0, a1, a2, a3 = Y[uj, 0], Y[uj, 1], Y[uj, 2], Y[uj, 3]
+        for p in range(Fd[uj] + 1, Fp[_U(j + 1)]):
+            q = _U(p)
+            i = _U(Fi[q])
+            f = F[q]
             a0 -= f * Y[i, 0]
             a1 -= f * Y[i, 1]
             a2 -= f * Y[i, 2]
             a3 -= f * Y[i, 3]
-        Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3] = a0, a1, a2, a3
+        Y[uj, 0], Y[uj, 1], Y[uj, 2], Y[uj, 3] = a0, a1, a2, a3
     for j in range(n):
         for c in range(4):
-            B[perm[j], c] = Y[j, c]
+            B[_U(perm[_U(j)]), _U(c)] = Y[_U(j), _U(c)]
 
 
 @njit(cache=True)
@@ -425,19 +444,23 @@ def _lu_solve_transposed1(Fp, Fi, Fd, F, perm, b):
     n = b.shape[0]
     y = np.empty(n)
     for j in range(n):
-        y[j] = b[perm[j]]
+        y[_U(j)] = b[_U(perm[_U(j)])]
     for j in range(n):
-        acc = y[j]
-        for p in range(Fp[j], Fd[j]):
-            acc -= F[p] * y[Fi[p]]
-        y[j] = acc / F[Fd[j]]
+        uj = _U(j)
+        acc = y[uj]
+        for p in range(Fp[uj], Fd[uj]):
+            q = _U(p)
+            acc -= F[q] * y[_U(Fi[q])]
+        y[uj] = acc / F[_U(Fd[uj])]
     for j in range(n - 1, -1, -1):
-        acc = y[j]
-        for p in range(Fd[j] + 1, Fp[j + 1]):
-            acc -= F[p] * y[Fi[p]]
-        y[j] = acc
+        uj = _U(j)
+        acc = y[uj]
+        for p in range(Fd[uj] + 1, Fp[_U(j + 1)]):
+            q = _U(p)
+            acc -= F[q] * y[_U(Fi[q])]
+        y[uj] = acc
     for j in range(n):
-        b[perm[j]] = y[j]
+        b[_U(perm[_U(j)])] = y[_U(j)]
 
 
 @njit(cache=True)
@@ -516,8 +539,8 @@ def _transposed_residual4(indptr, indices, vals, W, G, out):
         a0, a1, a2, a3 = G[c, 0], G[c, 1], G[c, 2], G[c, 3]
         g0, g1, g2, g3 = max(g0, abs(a0)), max(g1, abs(a1)), max(g2, abs(a2)), max(g3, abs(a3))
         for e in range(indptr[c], indptr[c + 1]):
-            r = indices[e]
-            v = vals[e]
+            r = _U(indices[_U(e)])
+            v = vals[_U(e)]
             a0 -= v * W[r, 0]
             a1 -= v * W[r, 1]
             a2 -= v * W[r, 2]

@@ -50,7 +50,7 @@ from numba import njit
 # --- physics kernels of the companion modules (contract in briefs/ehd_physics.md) ---------------------------------
 from .contact import asperity_pressure
 from .lubricant import density_kernel, viscosity_kernel
-from .linalg import _lu_solve_columns, _lu_solve_columns_transposed, _lu_solve_inplace, transposed_residual
+from .linalg import _U, _lu_solve_columns, _lu_solve_columns_transposed, _lu_solve_inplace, transposed_residual
 from .roughness import pressure_flow_factor, shear_flow_factor, shear_stress_factors
 
 INV_SQRT_2PI = 1.0 / math.sqrt(2.0 * math.pi)
@@ -141,7 +141,8 @@ def node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_sta
     n = p.shape[0]
     contact = sigma > 0.0 and k_gt > 0.0 and e_star > 0.0
     ok = True
-    for k in range(n):
+    for kk in range(n):
+        k = _U(kk)
         pk = p[k]
         eta, deta = viscosity_kernel(pk, lub)
         rho, drho = density_kernel(pk, lub)
@@ -241,98 +242,99 @@ def assemble(p, theta, F, dbase, mode_p, nb, pos, nz, ds, dz, um, inv_dt, rt_old
     dsf = F_SF_DP if dbase == D_P else F_SF_DHR
     for k in range(n):
         j = k % nz
-        gP = F[F_G, k]
-        dgP = F[dbase + 1, k]
+        uk = _U(k)
+        gP = F[F_G, uk]
+        dgP = F[dbase + 1, uk]
         # ---- east face (k -> q) ----
-        q = nb[k, 2]
+        q = _U(nb[uk, 2])
         gQ = F[F_G, q]
         dgQ = F[dbase + 1, q]
         gf = 0.5 * (gP + gQ)
-        dpq = p[q] - p[k]
+        dpq = p[q] - p[uk]
         flux = -gf * dpq * cfc
         dfP = -0.5 * dgP * dpq * cfc
         dfQ = -0.5 * dgQ * dpq * cfc
         if mode_p:
             dfP += gf * cfc
             dfQ -= gf * cfc
-        hf = 0.5 * (F[F_HT, k] + F[F_HT, q])
+        hf = 0.5 * (F[F_HT, uk] + F[F_HT, q])
         if ud != 0.0:     # shear flow sigma phi_s at the face (the caller passes ud = 0 for equal roughness)
-            sf = 0.5 * (F[F_SF, k] + F[F_SF, q])
-            up = k if um * hf + ud * sf >= 0.0 else q
+            sf = 0.5 * (F[F_SF, uk] + F[F_SF, q])
+            up = uk if um * hf + ud * sf >= 0.0 else q
         else:
             sf = 0.0
-            up = k if um >= 0.0 else q
+            up = uk if um >= 0.0 else q
         rt = F[F_RHO, up] * theta[up]
         flux += um * dz * hf * rt
-        dfP += um * dz * 0.5 * F[dbase, k] * rt
+        dfP += um * dz * 0.5 * F[dbase, uk] * rt
         dfQ += um * dz * 0.5 * F[dbase, q] * rt
         drt = um * dz * hf * F[dbase + 2, up] * theta[up]
         dth = um * dz * hf * F[F_RHO, up]
         if ud != 0.0:
             flux += ud * dz * sf * rt
-            dfP += ud * dz * 0.5 * F[dsf, k] * rt
+            dfP += ud * dz * 0.5 * F[dsf, uk] * rt
             dfQ += ud * dz * 0.5 * F[dsf, q] * rt
             drt += ud * dz * sf * F[dbase + 2, up] * theta[up]
             dth += ud * dz * sf * F[F_RHO, up]
-        if up == k:
+        if up == uk:
             dfP += drt
         else:
             dfQ += drt
-        R[k] += flux
+        R[uk] += flux
         R[q] -= flux
-        J[pos[k, 0]] += dfP
-        J[pos[k, 2]] += dfQ
-        J[pos[q, 1]] -= dfP
-        J[pos[q, 0]] -= dfQ
+        J[_U(pos[uk, 0])] += dfP
+        J[_U(pos[uk, 2])] += dfQ
+        J[_U(pos[q, 1])] -= dfP
+        J[_U(pos[q, 0])] -= dfQ
         if mode_p:
-            if up == k:
-                Jt[pos[k, 0]] += dth
-                Jt[pos[q, 1]] -= dth
+            if up == uk:
+                Jt[_U(pos[uk, 0])] += dth
+                Jt[_U(pos[q, 1])] -= dth
             else:
-                Jt[pos[k, 2]] += dth
-                Jt[pos[q, 0]] -= dth
+                Jt[_U(pos[uk, 2])] += dth
+                Jt[_U(pos[q, 0])] -= dth
         if not sealed:
             # ---- north face (k -> k+1) ----
             if j < nz - 1:
-                q = k + 1
+                q = _U(k + 1)
                 gQ = F[F_G, q]
                 dgQ = F[dbase + 1, q]
                 gf = 0.5 * (gP + gQ)
-                dpq = p[q] - p[k]
+                dpq = p[q] - p[uk]
                 flux = -gf * dpq * cfa
                 dfP = -0.5 * dgP * dpq * cfa
                 dfQ = -0.5 * dgQ * dpq * cfa
                 if mode_p:
                     dfP += gf * cfa
                     dfQ -= gf * cfa
-                R[k] += flux
+                R[uk] += flux
                 R[q] -= flux
-                J[pos[k, 0]] += dfP
-                J[pos[k, 4]] += dfQ
-                J[pos[q, 3]] -= dfP
-                J[pos[q, 0]] -= dfQ
+                J[_U(pos[uk, 0])] += dfP
+                J[_U(pos[uk, 4])] += dfQ
+                J[_U(pos[q, 3])] -= dfP
+                J[_U(pos[q, 0])] -= dfQ
             # ---- edges at ambient pressure (half-cell distance) ----
             if j == 0 or j == nz - 1:
                 nfaces = 2.0 if nz == 1 else 1.0
-                dpe = p[k] - p_amb
+                dpe = p[uk] - p_amb
                 flux = nfaces * gP * dpe * 2.0 * cfa
                 dfl = nfaces * dgP * dpe * 2.0 * cfa
                 if mode_p:
                     dfl += nfaces * gP * 2.0 * cfa
-                R[k] += flux
-                J[pos[k, 0]] += dfl
+                R[uk] += flux
+                J[_U(pos[uk, 0])] += dfl
                 edge += flux
         # ---- accumulation ----
-        th = theta[k]
-        rho = F[F_RHO, k]
+        th = theta[uk]
+        rho = F[F_RHO, uk]
         rtk = rho * th
-        hT = F[F_HT, k]
-        R[k] += area * (rtk * F[F_HD, k] + hT * (rtk - rt_old[k]) * inv_dt)
-        J[pos[k, 0]] += area * (F[dbase + 2, k] * th * F[F_HD, k] + rtk * F[dbase + 3, k]
-                                + F[dbase, k] * (rtk - rt_old[k]) * inv_dt
-                                + hT * F[dbase + 2, k] * th * inv_dt)
+        hT = F[F_HT, uk]
+        R[uk] += area * (rtk * F[F_HD, uk] + hT * (rtk - rt_old[uk]) * inv_dt)
+        J[_U(pos[uk, 0])] += area * (F[dbase + 2, uk] * th * F[F_HD, uk] + rtk * F[dbase + 3, uk]
+                                + F[dbase, uk] * (rtk - rt_old[uk]) * inv_dt
+                                + hT * F[dbase + 2, uk] * th * inv_dt)
         if mode_p:
-            Jt[pos[k, 0]] += area * (rho * F[F_HD, k] + hT * rho * inv_dt)
+            Jt[_U(pos[uk, 0])] += area * (rho * F[F_HD, uk] + hT * rho * inv_dt)
     return edge
 
 
@@ -344,13 +346,15 @@ def _fb_linearise(p, theta, R, fixed, p_fix, p_cav, p0, r0, cavitation, rhs, pri
     n = p.shape[0]
     merit = 0.0
     # residual (scaled), feed rows replaced
-    for k in range(n):
+    for kk in range(n):
+        k = _U(kk)
         if fixed[k]:
             rhs[k] = -(p[k] - p_fix[k]) / p0
         else:
             rhs[k] = -R[k] / r0
         merit += rhs[k] * rhs[k]
-    for k in range(n):
+    for kk in range(n):
+        k = _U(kk)
         if fixed[k] or not cavitation:
             phi[k] = 1.0 - theta[k]
             phia[k] = 0.0
@@ -407,11 +411,13 @@ def fb_reduce(p, theta, R, J, Jt, indptr, indices, fixed, p_fix, p_cav, p0, r0, 
                           use_min)
     sp = p0 / r0   # d(R/r0)/d(p/p0) = J p0 / r0
     st = 1.0 / r0
-    for c in range(n):
+    for cc in range(n):
+        c = _U(cc)
         a_p, a_t, e_p, e_t = schur_coefficients(fixed[c], cavitation, prim_p[c], phia[c], phib[c], sp, st)
         pc = phi[c]
-        for e in range(indptr[c], indptr[c + 1]):
-            r = indices[e]
+        for ee_ in range(indptr[c], indptr[c + 1]):
+            e = _U(ee_)
+            r = _U(indices[e])
             if fixed[r]:
                 A[e] = 1.0 if r == c else 0.0
                 E[e] = 0.0
@@ -426,10 +432,10 @@ def fb_reduce(p, theta, R, J, Jt, indptr, indices, fixed, p_fix, p_cav, p0, r0, 
 @njit(cache=True)
 def residual(p, theta, F, nb, nz, ds, dz, um, inv_dt, rt_old, p_amb, sealed, R, ud=0.0):
     """The mass residual R of :func:`assemble` alone (no Jacobian), for chord iterations; returns the side
-    leakage mass flow (kg/s)."""
+    leakage mass flow (kg/s). (Indices unsigned, ``_U``: see :mod:`crankehd.ehd.linalg`.)"""
     n = p.shape[0]
     for k in range(n):
-        R[k] = 0.0
+        R[_U(k)] = 0.0
     area = ds * dz
     cfc = dz / ds
     cfa = ds / dz
@@ -437,10 +443,11 @@ def residual(p, theta, F, nb, nz, ds, dz, um, inv_dt, rt_old, p_amb, sealed, R, 
     nfaces = 2.0 if nz == 1 else 1.0
     for i in range(n // nz):
         for j in range(nz):
-            k = i * nz + j
+            k = _U(i * nz + j)
             gP = F[F_G, k]
-            q = nb[k, 2]
-            flux = -0.5 * (gP + F[F_G, q]) * (p[q] - p[k]) * cfc
+            pk = p[k]
+            q = _U(nb[k, 2])
+            flux = -0.5 * (gP + F[F_G, q]) * (p[q] - pk) * cfc
             hsum = F[F_HT, k] + F[F_HT, q]
             if ud != 0.0:
                 sf = 0.5 * (F[F_SF, k] + F[F_SF, q])
@@ -454,12 +461,12 @@ def residual(p, theta, F, nb, nz, ds, dz, um, inv_dt, rt_old, p_amb, sealed, R, 
             R[q] -= flux
             if not sealed:
                 if j < nz - 1:
-                    q = k + 1
-                    flux = -0.5 * (gP + F[F_G, q]) * (p[q] - p[k]) * cfa
+                    q = _U(i * nz + j + 1)
+                    flux = -0.5 * (gP + F[F_G, q]) * (p[q] - pk) * cfa
                     R[k] += flux
                     R[q] -= flux
                 if j == 0 or j == nz - 1:
-                    flux = nfaces * gP * (p[k] - p_amb) * 2.0 * cfa
+                    flux = nfaces * gP * (pk - p_amb) * 2.0 * cfa
                     R[k] += flux
                     edge += flux
             rtk = F[F_RHO, k] * theta[k]
@@ -478,13 +485,15 @@ def fb_residual(p, theta, R, J0, Jt0, indptr, indices, fixed, p_fix, p_cav, p0, 
                           use_min)
     sp = p0 / r0
     st = 1.0 / r0
-    for c in range(n):
+    for cc in range(n):
+        c = _U(cc)
         pc = phi[c]
         if pc == 0.0:
             continue
         _a_p, _a_t, e_p, e_t = schur_coefficients(fixed[c], cavitation, prim_p[c], phia[c], phib[c], sp, st)
-        for e in range(indptr[c], indptr[c + 1]):
-            r = indices[e]
+        for ee_ in range(indptr[c], indptr[c + 1]):
+            e = _U(ee_)
+            r = _U(indices[e])
             if not fixed[r]:
                 rhs[r] += (J0[e] * e_p + Jt0[e] * e_t) * pc
     return merit
@@ -636,7 +645,8 @@ def low_rank_correct(y, k, cells, dap, dat, J0, Jt0, indptr, indices, fixed, Fp,
 def recover_step(x, prim_p, phi, phia, phib, fixed, cavitation, p0, dp, dth):
     """Full Newton step (dp in Pa, dtheta) from the reduced solution x."""
     n = x.shape[0]
-    for k in range(n):
+    for kk in range(n):
+        k = _U(kk)
         if fixed[k] or not cavitation:
             dp[k] = x[k] * p0
             dth[k] = phi[k]
@@ -861,11 +871,13 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
             status = 1
             break
         pscale = p_crit
-        for k in range(n):
+        for kk in range(n):
+            k = _U(kk)
             a = abs(p[k])
             if a > pscale:
                 pscale = a
-        for k in range(n):
+        for kk in range(n):
+            k = _U(kk)
             y[k] = rhs[k]
         _lu_solve_inplace(Fp, Fi, Fd, Fv, perm, y, work)
         if reuse and ap0.shape[0] > 0:
@@ -881,7 +893,8 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
         ldp = 0.0
         ldt = 0.0
         bad = False
-        for k in range(n):
+        for kk in range(n):
+            k = _U(kk)
             a = abs(dp[k])
             b = abs(dth[k])
             if a > ldp:
@@ -908,7 +921,8 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
         # size rho / (1 - rho) (a contraction at least this fast continues), is below ``err_tol``
         if size <= tol or (reuse and stepped and size <= 0.5 * last and size * size <= err_tol * (last - size)):
             info[5] = size / last if reuse else 0.0
-            for k in range(n):
+            for kk in range(n):
+                k = _U(kk)
                 p[k] += dp[k]
                 th[k] += dth[k]
             if not need_jac:      # the outputs need only the fields and the residual at the solution
@@ -933,7 +947,8 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
             lam = step_limit / ldp
             chord_ok = False
         clipped = False
-        for k in range(n):
+        for kk in range(n):
+            k = _U(kk)
             pk = p[k] + lam * dp[k]
             tk = th[k] + lam * dth[k]
             if cavitation:

@@ -4,6 +4,7 @@
 Run: /work/main/.venv/bin/python benchmarks/cycle.py [--grid 90x24] [--step-deg 0.5] [--degrees 720]
      [--crankshaft rigid|flexible] [--modes 20] [--friction-tangent] [--newton-abs-tolerance N]
      [--tangent-every N] [--linear-solver EXUdense|EigenDense] [--film-processes auto|0|1]
+     [--min-step-deg D] [--thin-film-ratio R] [--json FILE]
 Default: the settings of ``crankehd run`` with no options (read from its argument parser: grid, step, crankshaft,
 modes; the coupling and Newton settings are those of ``run_cycles`` and ``Integrator``), one full 720 deg cycle
 after a 20 deg run-in (not timed: Numba compilation, the journals settle). ``--crankshaft flexible --modes 20`` is
@@ -14,17 +15,24 @@ Exudyn and in the glue between them (state read-out, tangent/load set-up), resid
 and tangents per step, Jacobians per step, Exudyn's own timers per step (Jacobian, factorisation, residual), the
 peak memory (RSS) and the machine load (uptime) before and after: the machine is shared, so compare changes by
 CPU time or by A/B runs taken back to back.
+Also prints the results that a speed change must not move (the before/after of the speed brief): cycle-mean
+friction power per bearing and in total, and MB5's minimum film thickness, peak film and asperity pressure with
+their crank angles (of the timed span; a full cycle with the default 720 deg); ``--json FILE`` saves them with
+the timings. ``--min-step-deg 0.5`` switches the thin-film step halving off (step study), ``--thin-film-ratio R``
+halves below R x radial clearance instead of 4 composite roughnesses.
 Target (issue 5): <= 60 s per cycle, < 2 GB.
 """
 
 import argparse
 import inspect
+import json
 import math
 import os
 import resource
 import time
 
 from crankehd.analysis.bearing_setup import engine_bearings
+from crankehd.analysis.cycle import CycleRecorder, summarize
 from crankehd.cli import build_parser
 from crankehd.cli import run as cli_run
 from crankehd.cli.run import parse_grid
@@ -32,8 +40,8 @@ from crankehd.config import load_engine
 from crankehd.ehd import FilmSolver
 from crankehd.errors import ConvergenceError
 from crankehd.loads import curve_for
-from crankehd.mbs.coupling import EHDBearings, check_film_processes, remote_bearings
-from crankehd.mbs.cycle import run_cycles
+from crankehd.mbs.coupling import EHDBearings, check_film_processes
+from crankehd.mbs.cycle import run_cycles, sample_rows
 from crankehd.mbs.model import build_crank_train
 from crankehd.mbs.simulate import Integrator
 
@@ -54,11 +62,15 @@ def run_defaults():
 
 
 def child_usage(law):
-    """(CPU s, peak RSS MB) of the film process of ``law`` so far (/proc), (0, 0) without one."""
-    process = getattr(law, "process", None)
-    if process is None:
-        return 0.0, 0.0
-    pid = process.process.pid
+    """(CPU s, peak RSS MB) of the film processes of ``law`` so far (/proc, summed), (0, 0) without one."""
+    cpu = rss = 0.0
+    for process, _ in getattr(law, "processes", []):
+        c, r = _process_usage(process.process.pid)
+        cpu, rss = cpu + c, rss + r
+    return cpu, rss
+
+
+def _process_usage(pid):
     with open(f"/proc/{pid}/stat") as f:
         fields = f.read().rsplit(")", 1)[1].split()
     cpu = (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
@@ -92,9 +104,13 @@ def main():
     ap.add_argument("--newton-abs-tolerance", type=float, default=None,
                     help="Newton residual tolerance (N), default that of Integrator")
     ap.add_argument("--linear-solver", default=None, help="Exudyn linear solver, default that of Integrator")
-    ap.add_argument("--film-processes", choices=["auto", "0", "1"], default=d["film_processes"],
+    ap.add_argument("--film-processes", choices=["auto", "0", "1", "2"], default=d["film_processes"],
                     help="1: the films of MB2-MB4 in a second process (EHDBearings(film_processes=1)); auto: "
                          "1 on a second core (the default of crankehd run)")
+    ap.add_argument("--min-step-deg", type=float, default=None, help="smallest step (deg), Integrator default")
+    ap.add_argument("--thin-film-ratio", type=float, default=None,
+                    help="halve the step below this x radial clearance (Integrator default: 4 roughnesses)")
+    ap.add_argument("--json", default=None, help="write timings and results to this file")
     ap.add_argument("--friction-tangent", action="store_true",
                     help="add the finite-difference friction row and spin column to the connector tangent")
     args = ap.parse_args()
@@ -115,6 +131,10 @@ def main():
         options["newton_abs_tolerance"] = args.newton_abs_tolerance
     if args.linear_solver is not None:
         options["linear_solver"] = args.linear_solver
+    if args.min_step_deg is not None:
+        options["min_step_deg"] = args.min_step_deg
+    if args.thin_film_ratio is not None:
+        options["thin_film_ratio"] = args.thin_film_ratio
     integ = Integrator(model, law, step_deg=args.step_deg, **options)
     try:
         integ.advance(RUN_IN_DEG)  # run-in (Numba compilation, the journals settle), not timed
@@ -135,7 +155,6 @@ def main():
     child_cpu, child_mem = child_usage(law)
     child_cpu -= child0
     cpu += child_cpu
-    law.close()
     ehd, glue = law.time_ehd - e0, law.time_glue - g0
     exudyn = (integ.time_exudyn - x0) - ehd - glue
     other = wall - (integ.time_exudyn - x0)
@@ -152,8 +171,9 @@ def main():
           f"tolerance {integ.settings.timeIntegration.newton.absoluteTolerance:g} N, linear solver "
           f"{integ.settings.linearSolver.solverType}, friction tangent {'on' if law.friction_tangent else 'off'}, "
           f"film processes {args.film_processes}: "
-          + (f"2 (MB{', MB'.join(str(i + 1) for i in remote_bearings(n))} in the second; CPU and memory: both)"
-             if law.film_processes else "1"))
+          + (f"{1 + len(law.processes)} ("
+             + "; ".join("MB" + ", MB".join(str(i + 1) for i in g) for _, g in law.processes)
+             + " in the others; CPU and memory: all)" if law.processes else "1"))
     if failed:
         print(f"  FAILED after {done_deg:.0f} deg: {failed}")
     print(f"  measured {done_deg:g} deg: {wall:.1f} s wall, {cpu:.1f} s CPU, {steps} steps "
@@ -177,7 +197,31 @@ def main():
     print(f"  peak memory (RSS{', both processes' if child_mem else ''}) {mem:.0f} MB   (target < 2048 MB)")
     print(f"  chunks repeated with a smaller step: {integ.chunks_repeated}")
     print(f"  machine load (uptime 1/5/15 min): before {load0}, after {uptime()}  (2 cores, shared)")
+    summary = results(integ, model, law, engine, s0)
+    law.close()
+    p = summary["friction_power_W"]
+    b5 = summary["bearings"][str(n)]
+    print(f"  results of the timed span: friction power (W) total {p['total']:.2f}, "
+          + ", ".join(f"MB{b} {p[str(b)]:.2f}" for b in range(1, n + 1)))
+    print(f"  MB{n}: h_min {b5['min_film_thickness_m'] * 1e6:.4f} um at {b5['min_film_thickness_angle_deg']:.1f} deg, "
+          f"p_max {b5['max_film_pressure_Pa'] / 1e6:.2f} MPa at {b5['max_film_pressure_angle_deg']:.1f} deg, "
+          f"p_asp {b5['max_asperity_pressure_Pa'] / 1e6:.2f} MPa at {b5['max_asperity_pressure_angle_deg']:.1f} deg")
+    if args.json:
+        out = {"args": vars(args), "wall_s": wall, "cpu_s": cpu, "steps": steps, "ehd_s": ehd, "glue_s": glue,
+               "exudyn_s": exudyn, "degrees": done_deg, "peak_memory_MB": mem, "summary": summary,
+               "load_before": load0, "load_after": uptime()}
+        with open(args.json + ".tmp", "w") as f:
+            json.dump(out, f, indent=1, default=float)
+        os.replace(args.json + ".tmp", args.json)
     return 0
+
+
+def results(integ, model, law, engine, first):
+    """crankehd.analysis.cycle.summarize of the samples from index ``first`` on (the timed span)."""
+    recorder = CycleRecorder(model.speed_rpm if hasattr(model, "speed_rpm") else 1600.0)
+    for sample in integ.samples[first:]:
+        sample_rows(recorder, sample, model, law, engine.main_bearings.radial_clearance)
+    return summarize(recorder.result({"mode": "full"}))
 
 
 if __name__ == "__main__":

@@ -228,8 +228,9 @@ def test_pressure_map_is_the_peak_state(fired_run):
 
 
 def test_film_process_gives_the_same_films(engine):
-    """MB2-MB4 solved in a second process (EHDBearings(film_processes=1)) give the same coupled run as all
-    films in this process: bearing forces, friction torques and film results of every step equal to 1e-12."""
+    """MB2-MB4 solved in a second process (EHDBearings(film_processes=1)), or MB2-MB3 and MB4-MB5 in two more
+    (film_processes=2), give the same coupled run as all films in this process: bearing forces, friction
+    torques and film results of every step equal to 1e-12."""
     def run(processes):
         model = build_crank_train(engine, curve_for(engine, 1600.0), 1600.0, start_angle_deg=170.0)
         bearings, oil = engine_bearings(engine, grid=GRID)
@@ -243,14 +244,15 @@ def test_film_process_gives_the_same_films(engine):
         return integ.samples, maps
 
     serial, serial_maps = run(0)
-    parallel, parallel_maps = run(1)
-    assert len(serial) == len(parallel) >= 15
-    for a, b in zip(serial, parallel):
-        np.testing.assert_allclose(b.bearing, a.bearing, rtol=1e-12, atol=1e-9)
-        np.testing.assert_allclose([e.min_film_thickness for e in b.evaluations],
-                                   [e.min_film_thickness for e in a.evaluations], rtol=1e-12)
-    for k in serial_maps:
-        np.testing.assert_allclose(parallel_maps[k], serial_maps[k], rtol=1e-12, atol=1e-6)
+    for processes in (1, 2):
+        parallel, parallel_maps = run(processes)
+        assert len(serial) == len(parallel) >= 15
+        for a, b in zip(serial, parallel):
+            np.testing.assert_allclose(b.bearing, a.bearing, rtol=1e-12, atol=1e-9)
+            np.testing.assert_allclose([e.min_film_thickness for e in b.evaluations],
+                                       [e.min_film_thickness for e in a.evaluations], rtol=1e-12)
+        for k in serial_maps:
+            np.testing.assert_allclose(parallel_maps[k], serial_maps[k], rtol=1e-12, atol=1e-6)
 
 
 def test_analytic_friction_row_matches_finite_differences(engine):
@@ -329,13 +331,15 @@ def test_film_processes_choice():
     import os
 
     from crankehd.errors import InputError
-    from crankehd.mbs.coupling import auto_film_processes, check_film_processes, remote_bearings
+    from crankehd.mbs.coupling import auto_film_processes, check_film_processes, film_groups, remote_bearings
 
     assert check_film_processes(0) == 0 and check_film_processes(1) == 1 and check_film_processes("1") == 1
+    assert check_film_processes(2) == 2
     expected = 1 if len(os.sched_getaffinity(0)) >= 2 else 0
     assert auto_film_processes() == expected == check_film_processes("auto")
-    for bad in (2, -1, "two", True, 0.5):
+    for bad in (3, -1, "two", True, 0.5):
         with pytest.raises(InputError, match="film_processes"):
             check_film_processes(bad)
     assert remote_bearings(5) == [1, 2, 3]
     assert remote_bearings(2) == [1]
+    assert film_groups(5, 1) == [[1, 2, 3]] and film_groups(5, 2) == [[1, 2], [3, 4]] and film_groups(5, 0) == []

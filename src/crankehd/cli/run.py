@@ -49,10 +49,10 @@ def register(subparsers) -> None:
                    help="crank angle run before the first recorded cycle (journals settle into their films)")
     p.add_argument("--degrees", type=float, default=720.0,
                    help="crank angle per cycle (deg); less than 720 only for a short check run")
-    p.add_argument("--film-processes", choices=["auto", "0", "1"], default="auto",
+    p.add_argument("--film-processes", choices=["auto", "0", "1", "2"], default="auto",
                    help="1: solve the films of MB2-MB4 in a second process (identical results; about a third "
-                        "less wall time when a second core is free); auto: 1 when there is a second core; "
-                        "default %(default)s")
+                        "less wall time when a second core is free); 2: MB2-MB3 and MB4-MB5 in two more; auto: "
+                        "1 when there is a second core; default %(default)s")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-plots", action="store_true", help="write the result files only")

@@ -302,14 +302,27 @@ def auto_film_processes():
 
 
 def check_film_processes(film_processes):
-    """``film_processes`` as 0 or 1: 0, 1 or "auto" (:func:`auto_film_processes`); else InputError."""
+    """``film_processes`` as 0, 1 or 2: 0, 1, 2 or "auto" (:func:`auto_film_processes`); else InputError."""
     if isinstance(film_processes, str) and film_processes.strip().lower() == "auto":
         return auto_film_processes()
-    if isinstance(film_processes, str) and film_processes.strip() in ("0", "1"):
+    if isinstance(film_processes, str) and film_processes.strip() in ("0", "1", "2"):
         return int(film_processes)
-    if not isinstance(film_processes, bool) and film_processes in (0, 1):
+    if not isinstance(film_processes, bool) and film_processes in (0, 1, 2):
         return int(film_processes)
-    raise InputError(f"film_processes = {film_processes!r}: allowed 0, 1 or 'auto'")
+    raise InputError(f"film_processes = {film_processes!r}: allowed 0, 1, 2 or 'auto'")
+
+
+def film_groups(n, processes):
+    """Bearing indices per film process: ``processes`` = 1: [:func:`remote_bearings`]; 2: all but MB1 in two
+    groups of neighbours (MB2, MB3 and MB4, MB5 of five: from the same measurement, the best 2 + 2 + 1 split with
+    MB1, the most costly film, alone here besides the glue); 0: none."""
+    if processes <= 0 or n < 2:
+        return []
+    if processes == 1 or n < 3:
+        return [remote_bearings(n)]
+    rest = list(range(1, n))
+    half = (len(rest) + 1) // 2
+    return [rest[:half], rest[half:]]
 
 
 def remote_bearings(n):
@@ -475,8 +488,9 @@ class EHDBearings(_BearingLaw):
         self.K_inv = [None] * len(self.solvers)  # inverse of K[TANGENT_IDX, TANGENT_IDX], set with the tangent
         self._idx = np.array(TANGENT_IDX)
         self.film_processes = check_film_processes(film_processes)
-        self.process = None
-        self.remote = []  # indices of the bearings whose films are solved in the film process
+        self.process = None  # the first film process (of self.processes)
+        self.processes = []  # [(FilmProcess, its bearing indices)]
+        self.remote = []  # indices of the bearings whose films are solved in a film process
 
     def install(self, model):
         super().install(model)
@@ -494,13 +508,16 @@ class EHDBearings(_BearingLaw):
             self.force_loads.append(mbs.AddLoad(ii.LoadForceVector(markerNumber=m, loadVector=[0.0, 0.0, 0.0])))
             self.torque_loads.append(mbs.AddLoad(ii.LoadTorqueVector(markerNumber=m, loadVector=[0.0, 0.0, 0.0])))
         self._exu = exu
-        if self.film_processes and self.process is None and len(self.solvers) > 1:
-            self.remote = remote_bearings(len(self.solvers))
-            self.process = FilmProcess({i: self.solvers[i] for i in self.remote})
-            for i in self.remote:
-                self.solvers[i] = RemoteFilm(self.process, i, self.solvers[i])
+        if self.film_processes and not self.processes and len(self.solvers) > 1:
             import weakref
-            weakref.finalize(self, self.process.close)
+            for group in film_groups(len(self.solvers), self.film_processes):
+                process = FilmProcess({i: self.solvers[i] for i in group})
+                self.processes.append((process, group))
+                for i in group:
+                    self.solvers[i] = RemoteFilm(process, i, self.solvers[i])
+                weakref.finalize(self, process.close)
+            self.process = self.processes[0][0]
+            self.remote = sorted(i for _, group in self.processes for i in group)
 
         def pre_newton(mbs_, t, newton_it, disc_it):
             # also at Exudyn's predictor (newton_it 0): letting the connector's linear law of the previous step
@@ -513,8 +530,8 @@ class EHDBearings(_BearingLaw):
 
     def close(self):
         """End the film process (if any); its films then stay unusable. Safe to call more than once."""
-        if self.process is not None:
-            self.process.close()
+        for process, _ in self.processes:
+            process.close()
 
     def update(self, t):
         """Solve every film at the current iterate and set connector tangent and loads (called per residual).
@@ -538,11 +555,12 @@ class EHDBearings(_BearingLaw):
         try:
             ehd = self._solve_all(t, plan, dt)
         finally:
-            if self.process is not None and self.process.pending:  # a local film failed: drop the answer
-                try:
-                    self.process.collect()
-                except Exception:
-                    pass
+            for process, _ in self.processes:
+                if process.pending:  # a local film failed: drop the answer
+                    try:
+                        process.collect()
+                    except Exception:
+                        pass
         self.need_tangent = False
         self.residuals_this_step += 1
         self.time_ehd += ehd
@@ -551,9 +569,8 @@ class EHDBearings(_BearingLaw):
     def _solve_all(self, t, plan, dt):
         """Solve every bearing's film for its ``plan`` entry and apply the results; returns the film time (s)."""
         ehd = 0.0
-        if self.remote:  # the film process solves its bearings while this one solves the others
-            self.process.submit("evaluate", [(i, plan[i][6], self._evaluate_options(plan[i][5]))
-                                             for i in self.remote])
+        for process, group in self.processes:  # they solve their bearings while this one solves the others
+            process.submit("evaluate", [(i, plan[i][6], self._evaluate_options(plan[i][5])) for i in group])
         for i, state in enumerate(plan):
             if i in self.remote:
                 continue
@@ -561,11 +578,11 @@ class EHDBearings(_BearingLaw):
             res = self.solvers[i].evaluate(*state[6], **self._evaluate_options(state[5]))
             ehd += time.perf_counter() - s
             ehd += self._apply(i, t, res, state, dt)
-        if self.remote:
+        for process, group in self.processes:
             s = time.perf_counter()
-            remote = self.process.collect()  # the wait counts as film time (the solves ran meanwhile)
+            remote = process.collect()  # the wait counts as film time (the solves ran meanwhile)
             ehd += time.perf_counter() - s
-            for i, res in zip(self.remote, remote):
+            for i, res in zip(group, remote):
                 ehd += self._apply(i, t, res, plan[i], dt)
         return ehd
 
@@ -794,8 +811,8 @@ class EHDBearings(_BearingLaw):
                 self._map_pending[i + 1] = (t, self.last_args[i], s.history())
             if i not in self.remote:
                 s.commit()
-        if self.remote:
-            self.process.post("commit", self.remote)
+        for process, group in self.processes:
+            process.post("commit", group)
         self.t_commit = t
         self.steps += 1
         if self.steps % max(self.tangent_every, 1) == 0 or self.residuals_this_step > self.slow_newton:

@@ -518,7 +518,8 @@ def changed_columns(prim_p, phia, phib, fixed, cavitation, p0, r0, ap0, at0, rel
     sp = p0 / r0
     st = 1.0 / r0
     k = 0
-    for c in range(prim_p.shape[0]):
+    for cc_ in range(prim_p.shape[0]):
+        c = _U(cc_)
         if fixed[c] or not cavitation:
             continue
         a_p, a_t, _e_p, _e_t = schur_coefficients(False, True, prim_p[c], phia[c], phib[c], sp, st)
@@ -607,13 +608,15 @@ def low_rank_correct(y, k, cells, dap, dat, J0, Jt0, indptr, indices, fixed, Fp,
             cached[sl] = c
             if abs(ap0[c]) * st >= abs(at0[c]) * sp:
                 inv = 1.0 / ap0[c]
-                for r in range(n):
+                for rr_ in range(n):
+                    r = _U(rr_)
                     t = B[r, m]
                     PT[sl, 1, r] = t
                     PT[sl, 0, r] = ((1.0 if r == c else 0.0) - at0[c] * t) * inv
             else:
                 inv = 1.0 / at0[c]
-                for r in range(n):
+                for rr_ in range(n):
+                    r = _U(rr_)
                     q = B[r, m]
                     PT[sl, 0, r] = q
                     PT[sl, 1, r] = ((1.0 if r == c else 0.0) - ap0[c] * q) * inv
@@ -622,7 +625,8 @@ def low_rank_correct(y, k, cells, dap, dat, J0, Jt0, indptr, indices, fixed, Fp,
     Z = np.empty((k, n))
     for j in range(k):
         sl = slot[cells[j]]
-        for r in range(n):
+        for rr_ in range(n):
+            r = _U(rr_)
             Z[j, r] = dap[j] * PT[sl, 0, r] + dat[j] * PT[sl, 1, r]
     M = np.empty((k, k))
     w = np.empty(k)
@@ -636,7 +640,8 @@ def low_rank_correct(y, k, cells, dap, dat, J0, Jt0, indptr, indices, fixed, Fp,
         return False
     for j in range(k):
         wj = w[j]
-        for r in range(n):
+        for rr_ in range(n):
+            r = _U(rr_)
             y[r] -= wj * Z[j, r]
     return True
 
@@ -1133,12 +1138,14 @@ def adjoint_tangent(W, Jhr, indptr, indices, fixed, F, theta, dhr_dq, nvec, area
         for b in range(8):
             T[a, b] = 0.0
     v = np.zeros(4)
-    for c in range(n):
+    for cc_ in range(n):
+        c = _U(cc_)
         # (Jhr^T Wz)[c], Wz = W with the feed rows zeroed
         for a in range(4):
             v[a] = 0.0
-        for e in range(indptr[c], indptr[c + 1]):
-            r = indices[e]
+        for ee_ in range(indptr[c], indptr[c + 1]):
+            e = _U(ee_)
+            r = _U(indices[e])
             if not fixed[r]:
                 jv = Jhr[e]
                 for a in range(4):
@@ -1283,7 +1290,8 @@ def corrected_solve_transposed(X, k, cells, urow, uval, minv, qslot, QT, Fp, Fi,
                 Z[i, c] += f * Y[j, c]
     for j in range(k):
         sl = qslot[cells[j]]
-        for r in range(n):
+        for rr_ in range(n):
+            r = _U(rr_)
             q = QT[sl, r]
             for c in range(m):
                 X[r, c] -= q * Z[j, c]
@@ -1302,7 +1310,8 @@ def adjoint_refine(W, G, start, indptr, indices, A, k, cells, urow, uval, minv, 
     n, m = G.shape
     info[0] = 0.0
     if not start:
-        for r in range(n):
+        for rr_ in range(n):
+            r = _U(rr_)
             for c in range(m):
                 W[r, c] = G[r, c]
         corrected_solve_transposed(W, k, cells, urow, uval, minv, qslot, QT, Fp, Fi, Fd, Fv, perm)
@@ -1320,7 +1329,8 @@ def adjoint_refine(W, G, start, indptr, indices, A, k, cells, urow, uval, minv, 
                 return 1
         last = rel
         corrected_solve_transposed(res, k, cells, urow, uval, minv, qslot, QT, Fp, Fi, Fd, Fv, perm)
-        for r in range(n):
+        for rr_ in range(n):
+            r = _U(rr_)
             for c in range(m):
                 W[r, c] += res[r, c]
         info[0] += 1.0

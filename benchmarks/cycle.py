@@ -40,7 +40,13 @@ from crankehd.config import load_engine
 from crankehd.ehd import FilmSolver
 from crankehd.errors import ConvergenceError
 from crankehd.loads import curve_for
-from crankehd.mbs.coupling import EHDBearings, check_film_processes
+from crankehd.mbs.coupling import EHDBearings
+
+try:
+    from crankehd.mbs.coupling import check_film_processes
+except ImportError:  # a tree before "auto" (A/B runs against older commits)
+    def check_film_processes(value):
+        return 1 if str(value) in ("auto", "1") else int(value)
 from crankehd.mbs.cycle import run_cycles, sample_rows
 from crankehd.mbs.model import build_crank_train
 from crankehd.mbs.simulate import Integrator
@@ -64,10 +70,17 @@ def run_defaults():
 def child_usage(law):
     """(CPU s, peak RSS MB) of the film processes of ``law`` so far (/proc, summed), (0, 0) without one."""
     cpu = rss = 0.0
-    for process, _ in getattr(law, "processes", []):
+    for process, _ in film_processes(law):
         c, r = _process_usage(process.process.pid)
         cpu, rss = cpu + c, rss + r
     return cpu, rss
+
+
+def film_processes(law):
+    """[(FilmProcess, bearing indices)] of ``law`` (also on trees with a single ``law.process``)."""
+    if hasattr(law, "processes"):
+        return law.processes
+    return [(law.process, law.remote)] if getattr(law, "process", None) is not None else []
 
 
 def _process_usage(pid):
@@ -171,9 +184,9 @@ def main():
           f"tolerance {integ.settings.timeIntegration.newton.absoluteTolerance:g} N, linear solver "
           f"{integ.settings.linearSolver.solverType}, friction tangent {'on' if law.friction_tangent else 'off'}, "
           f"film processes {args.film_processes}: "
-          + (f"{1 + len(law.processes)} ("
-             + "; ".join("MB" + ", MB".join(str(i + 1) for i in g) for _, g in law.processes)
-             + " in the others; CPU and memory: all)" if law.processes else "1"))
+          + (f"{1 + len(film_processes(law))} ("
+             + "; ".join("MB" + ", MB".join(str(i + 1) for i in g) for _, g in film_processes(law))
+             + " in the others; CPU and memory: all)" if film_processes(law) else "1"))
     if failed:
         print(f"  FAILED after {done_deg:.0f} deg: {failed}")
     print(f"  measured {done_deg:g} deg: {wall:.1f} s wall, {cpu:.1f} s CPU, {steps} steps "

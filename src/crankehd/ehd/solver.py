@@ -30,7 +30,6 @@ tilt_rate_x, tilt_rate_y). (A multibody spring law f = K u uses K = -stiffness.)
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -238,6 +237,7 @@ class _Film:
         self._q_owner = None
         self._refine_info = np.zeros(1)
         self._adjoint_prev = None                  # the last tangent's adjoint: the next one starts from it
+        self._tangent_work = None                  # work arrays of tangent()
         prof = bearing.profile_array()
         if self.sealed:
             prof = prof.mean(axis=1, keepdims=True)
@@ -736,9 +736,9 @@ class _Film:
         b = self.b
         F = self.F
         n = self.n
-        Jhr = np.zeros_like(self.J)
-        dummy = np.zeros_like(self.J)
-        Rtmp = np.zeros(n)
+        if self._tangent_work is None:     # (assemble overwrites them: kept between calls)
+            self._tangent_work = (np.zeros_like(self.J), np.zeros_like(self.J), np.zeros(n))
+        Jhr, dummy, Rtmp = self._tangent_work
         K.assemble(p, th, F, K.D_HR, False, self.nb, self.pos, self.nz, self.ds, self.dz, ctx["um"],
                    ctx["inv_dt"], ctx["rt_old"], b.ambient_pressure, self.sealed, Rtmp, Jhr, dummy, ctx["ud"])
         area = self.ds * self.dz
@@ -874,6 +874,16 @@ class _Film:
         raise ConvergenceError("dense-compliance coupling did not converge", state=self._state(ctx, p, th))
 
 
+def _copy_result(res):
+    """A copy of an EvaluationResult with its own force/moment arrays (the other arrays are copied or dropped by
+    the caller): a shallow copy of the instance dict, 3x faster than dataclasses.replace (measured 1.8 vs 5.5 us)."""
+    out = object.__new__(EvaluationResult)
+    out.__dict__.update(res.__dict__)
+    out.force, out.moment = res.force.copy(), res.moment.copy()
+    out.fluid_force, out.asperity_force = res.fluid_force.copy(), res.asperity_force.copy()
+    return out
+
+
 def _copy_friction_tangent(res, keep):
     """Own copies of the friction-tangent arrays of a result (or None when they were not asked for)."""
     for name in ("friction_stiffness", "friction_damping", "spin_derivative"):
@@ -987,9 +997,7 @@ class FilmSolver:
         if (hit is not None and hit[0] == key and all(a is b for a, b in zip(hit[1], refs))
                 and (hit[2].stiffness is not None or not tangent) and (hit[2].fields is not None or not fields)
                 and (hit[2].spin_derivative is not None or not friction_tangent or film.Cd is not None)):
-            res = dataclasses.replace(hit[2], force=hit[2].force.copy(), moment=hit[2].moment.copy(),
-                                      fluid_force=hit[2].fluid_force.copy(),
-                                      asperity_force=hit[2].asperity_force.copy())
+            res = _copy_result(hit[2])
             if tangent:
                 res.stiffness, res.damping = res.stiffness.copy(), res.damping.copy()
             else:
@@ -1028,8 +1036,7 @@ class FilmSolver:
             raise ConvergenceError("film outputs are not finite", state=film._state(ctx, p, th))
         self._p, self._th = p, th
         self._last = (p, th, film.F[K.F_RHO] * th, film.F[K.F_H] - ctx["hr_rigid"], res)
-        kept = dataclasses.replace(res, force=res.force.copy(), moment=res.moment.copy(),
-                                   fluid_force=res.fluid_force.copy(), asperity_force=res.asperity_force.copy())
+        kept = _copy_result(res)
         if tangent:
             kept.stiffness, kept.damping = res.stiffness.copy(), res.damping.copy()
         _copy_friction_tangent(kept, True)

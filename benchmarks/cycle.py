@@ -155,6 +155,7 @@ def main():
         print("  FAILED in the 20 deg run-in:", str(exc).replace("\n", " ")[:900])
         return 1
     e0, g0, x0, c0, s0 = law.time_ehd, law.time_glue, integ.time_exudyn, law.calls, len(integ.samples)
+    qw0 = getattr(law, "quiet_wait", 0.0)
     tg0, j0, tm0 = law.tangents, integ.solver.it.newtonJacobiCount, exudyn_timers(integ.solver)
     load0 = uptime()
     t0, cpu0, child0 = time.perf_counter(), time.process_time(), child_usage(law)[0]
@@ -165,6 +166,9 @@ def main():
         failed = str(exc).split(" (")[0]
         print("  error:", str(exc).replace("\n", " ")[:900])
     wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
+    # load-independent estimate of the wall time on a quiet machine: this process's CPU time plus the waits for
+    # the film processes that their measured CPU times imply (EHDBearings.quiet_wait)
+    quiet = cpu + getattr(law, "quiet_wait", 0.0) - qw0
     child_cpu, child_mem = child_usage(law)
     child_cpu -= child0
     cpu += child_cpu
@@ -197,6 +201,8 @@ def main():
         print(f"  per 720 deg cycle{' (extrapolated)' if partial else ''}: {wall * scale:.1f} s wall, "
               f"{cpu * scale:.1f} s CPU   (target 60 s: ratio {wall * scale / 60.0:.2f} wall, "
               f"{cpu * scale / 60.0:.2f} CPU)")
+        print(f"  quiet-machine estimate (this process's CPU + the waits the film processes' CPU times imply): "
+              f"{quiet * scale:.1f} s per cycle (ratio {quiet * scale / 60.0:.2f})")
     print(f"  shares: EHD solver {ehd / wall:.1%}, Exudyn {exudyn / wall:.1%}, glue {glue / wall:.1%}, "
           f"recording/other {other / wall:.1%}")
     # Exudyn's "python" timer holds every user function: the coupling (EHD + glue) and the rest (recording and
@@ -220,7 +226,7 @@ def main():
           f"p_max {b5['max_film_pressure_Pa'] / 1e6:.2f} MPa at {b5['max_film_pressure_angle_deg']:.1f} deg, "
           f"p_asp {b5['max_asperity_pressure_Pa'] / 1e6:.2f} MPa at {b5['max_asperity_pressure_angle_deg']:.1f} deg")
     if args.json:
-        out = {"args": vars(args), "wall_s": wall, "cpu_s": cpu, "steps": steps, "ehd_s": ehd, "glue_s": glue,
+        out = {"args": vars(args), "wall_s": wall, "cpu_s": cpu, "quiet_estimate_s": quiet, "steps": steps, "ehd_s": ehd, "glue_s": glue,
                "exudyn_s": exudyn, "degrees": done_deg, "peak_memory_MB": mem, "summary": summary,
                "load_before": load0, "load_after": uptime()}
         with open(args.json + ".tmp", "w") as f:

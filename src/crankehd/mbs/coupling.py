@@ -143,6 +143,7 @@ def _film_worker(fd):
         if msg is None:
             return
         op, payload = msg
+        cpu = time.process_time()
         try:
             if op == "evaluate":
                 out = [solvers[i].evaluate(*args, **kw) for i, args, kw in payload]
@@ -157,9 +158,9 @@ def _film_worker(fd):
             else:
                 raise ValueError(f"film process: unknown operation {op!r}")
         except Exception as exc:  # returned to the parent and raised there
-            conn.send((False, exc))
+            conn.send((False, exc, time.process_time() - cpu))
         else:
-            conn.send((True, out))
+            conn.send((True, out, time.process_time() - cpu))
 
 
 class FilmProcess:
@@ -196,6 +197,7 @@ class FilmProcess:
         self._conn = Connection(os.dup(mine.fileno()))
         mine.close()
         self._unanswered = 0
+        self.last_cpu = 0.0
         self._conn.send(specs)
         for i, s in solvers.items():
             self.call("restore", (i, s.history()))
@@ -221,7 +223,7 @@ class FilmProcess:
         error, out = None, None
         try:
             while self._unanswered > 0:
-                ok, value = self._conn.recv()
+                ok, value, self.last_cpu = self._conn.recv()  # last_cpu: CPU s the process spent on it
                 self._unanswered -= 1
                 if not ok and error is None:
                     error = value
@@ -481,6 +483,7 @@ class EHDBearings(_BearingLaw):
         self.calls = 0
         self.time_ehd = 0.0
         self.time_glue = 0.0
+        self.quiet_wait = 0.0  # s, estimated wait for the film processes on a quiet 2-core machine
         self.K = [np.zeros((6, 6)) for _ in self.solvers]
         self.last_args = [None] * len(self.solvers)
         self.reset_maps()
@@ -569,6 +572,7 @@ class EHDBearings(_BearingLaw):
     def _solve_all(self, t, plan, dt):
         """Solve every bearing's film for its ``plan`` entry and apply the results; returns the film time (s)."""
         ehd = 0.0
+        cpu0 = time.process_time()
         for process, group in self.processes:  # they solve their bearings while this one solves the others
             process.submit("evaluate", [(i, plan[i][6], self._evaluate_options(plan[i][5])) for i in group])
         for i, state in enumerate(plan):
@@ -578,12 +582,20 @@ class EHDBearings(_BearingLaw):
             res = self.solvers[i].evaluate(*state[6], **self._evaluate_options(state[5]))
             ehd += time.perf_counter() - s
             ehd += self._apply(i, t, res, state, dt)
+        local_cpu = time.process_time() - cpu0
+        remote_cpu = []
         for process, group in self.processes:
             s = time.perf_counter()
             remote = process.collect()  # the wait counts as film time (the solves ran meanwhile)
             ehd += time.perf_counter() - s
+            remote_cpu.append(process.last_cpu)
             for i, res in zip(group, remote):
                 ehd += self._apply(i, t, res, plan[i], dt)
+        if remote_cpu:
+            # the wait a quiet 2-core machine would see: the longest of the parallel parts, at least their CPU
+            # time shared on two cores (a load-independent measure for benchmarks/cycle.py)
+            parallel = max(local_cpu, max(remote_cpu), (local_cpu + sum(remote_cpu)) / 2.0)
+            self.quiet_wait += parallel - local_cpu
         return ehd
 
     def _evaluate_options(self, tangent):

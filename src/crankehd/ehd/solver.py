@@ -12,8 +12,9 @@ keeps the mass-balance Jacobians of the factorisation and evaluates only the res
 of the new state; it refactorises when the step does not shrink by CHORD_RATE. A solve stops when the Newton step
 is below STEP_TOL = 1e-10 (relative to the peak pressure, and in fill fraction) after applying that last step, or
 when the error left after a chord step, predicted from the observed contraction, is below ERROR_TOL = 1e-11, so the
-film is converged to round-off and the force is smooth under 1e-9 m perturbations. The first trial after a commit
-may start from the committed films extrapolated in time; a trial state equal to the last one is answered from it.
+film is converged to round-off and the force is smooth under 1e-9 m perturbations. Every trial starts from the last
+evaluated film (EXTRAPOLATE_FIRST_TRIAL: optionally the first one after a commit from the committed films
+extrapolated in time); a trial state equal to the last one is answered from it.
 The tangent is the adjoint of the converged linearisation (4 transposed solves, not 8 direct ones); on a chord
 factorisation it is refined against the exact reduced matrix (or the matrix is refactorised when that would take
 long, which also freshens the factorisation for the next evaluations). Fallbacks: cold restart, then continuation
@@ -87,6 +88,13 @@ REFRESH_CONTRACTION = 0.05
 #: 0.56, 1.99-2.06 ms; 4 cells 0.78, 2.2-3.1 ms; 16 cells 0.41 but 2.9 ms (the cells' solves cost more).
 SMW_TOL = 1e-6
 SMW_MAX_CELLS = 12
+#: the first trial after a commit may start from the last two committed films extrapolated in time (when that has
+#: the smaller Newton merit) instead of from the last evaluated film. Off: measured on the replayed calls of a
+#: coupled 1600 rpm fired cycle (6195 evaluates, CPU time, load 2.5-3) the extrapolation was chosen in 99 % of
+#: the first trials yet saved only 0.2 Newton iterations per evaluate (5.85 against 6.05) and cost its two merit
+#: evaluations and more factorisations (0.344 against 0.334 per evaluate): mean 2.30-2.85 ms with it, 2.11-2.61
+#: without (5 of 5 alternating pairs); on the benchmark orbit 255 against 242 factorisations with the tangent.
+EXTRAPOLATE_FIRST_TRIAL = False
 #: sparse LU of the reduced matrix: "numba" (fixed-pattern static-pivot LU of :mod:`crankehd.ehd.linalg`, SuperLU
 #: fallback on a bad pivot) or "superlu" (SciPy's SuperLU, ordering and symbolic analysis at every factorisation)
 LINEAR_SOLVERS = ("numba", "superlu")
@@ -1013,7 +1021,8 @@ class FilmSolver:
                            supply_line=self.plain)
         ctx["need_jac"] = bool(tangent)    # without the tangent the converged state needs no Jacobian
         p_start, th_start = self._p, self._th
-        if self._since_commit == 0 and len(self._commits) == 2 and dt is not None and self._commits[1][2]:
+        if (EXTRAPOLATE_FIRST_TRIAL and self._since_commit == 0 and len(self._commits) == 2 and dt is not None
+                and self._commits[1][2]):
             # the first trial of a new step: the committed films extrapolated to this dt, if that starts closer
             (p_a, th_a, _), (p_b, th_b, dt_b) = self._commits
             f = dt / dt_b

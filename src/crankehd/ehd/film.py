@@ -626,27 +626,27 @@ def low_rank_correct(y, k, cells, dap, dat, J0, Jt0, indptr, indices, fixed, Fp,
                     PT[sl, 1, r] = ((1.0 if r == c else 0.0) - ap0[c] * q) * inv
             count[0] += 1
             m += 1
-    Z = np.empty((k, n))
-    for j in range(k):
-        sl = slot[cells[j]]
-        for rr_ in range(n):
-            r = _U(rr_)
-            Z[j, r] = dap[j] * PT[sl, 0, r] + dat[j] * PT[sl, 1, r]
+    # Z's column j is dap_j P_j + dat_j T_j: only its entries at the k cells are needed for the small matrix, and
+    # the update reads P_j, T_j directly (no (k, n) array built per chord step)
     M = np.empty((k, k))
     w = np.empty(k)
     for i in range(k):
         ci = cells[i]
         w[i] = y[ci]
         for j in range(k):
-            M[i, j] = Z[j, ci]
+            sl = slot[cells[j]]
+            M[i, j] = dap[j] * PT[sl, 0, ci] + dat[j] * PT[sl, 1, ci]
         M[i, i] += 1.0
     if not _dense_solve(M, w):
         return False
     for j in range(k):
         wj = w[j]
+        a = dap[j]
+        b = dat[j]
+        sl = _U(slot[cells[j]])
         for rr_ in range(n):
             r = _U(rr_)
-            y[r] -= wj * Z[j, r]
+            y[r] -= wj * (a * PT[sl, 0, r] + b * PT[sl, 1, r])
     return True
 
 

@@ -221,3 +221,30 @@ def test_compiled_adjoint_refinement_solves_the_exact_transposed_system():
     film.A[:] = _reduced_values(film, ctx, J1 * (1.0 + 0.5 * rng.normal(size=J1.shape)), Jt1,
                                 *_coefficients(film, ctx))
     assert film._adjoint_compiled(ctx, lu, rng.normal(size=(film.n, 4)), None) is None
+
+
+def test_lining_deflection_with_and_without_asperity_load():
+    """node_fields solves the lining's deflection h = hr + w (p + p_b(h)) per cell (Winkler compliance w, the
+    Greenwood-Tripp asperity pressure p_b); where the fluid-only deflection already leaves a gap beyond the
+    asperity table's end (contact.F52_TABLE_END sigma, p_b = 0 there) it takes h = hr + w p without the Newton
+    loop. Reference: the defining equation itself, in every cell, on both sides of that gap."""
+    from crankehd.ehd import film as K
+    from crankehd.ehd.contact import F52_TABLE_END, asperity_pressure_np
+    b = Bearing(diameter=D, width=L, radial_clearance=C, grid=(30, 6), roughness=0.5e-6, asperity_k=1e-3,
+                composite_modulus=1e11, lining_thickness=0.5e-3, lining_modulus=70e9, lining_poisson=0.33)
+    oil = Lubricant(viscosity=9.6e-3, density=850.0)
+    film = S._Film(b, oil)
+    n = film.n
+    rng = np.random.default_rng(2)
+    sigma, w = b.roughness, b.lining_compliance
+    p = rng.uniform(0.0, 2e8, n)
+    hr = sigma * rng.uniform(-1.0, 12.0, n)          # from interference to well beyond the table's end
+    F = np.zeros((K.N_FIELDS, n))
+    assert K.node_fields(p, hr, np.zeros(n), np.zeros(n), 0.0, w, sigma, b.roughness_gamma, b.asperity_k,
+                         b.composite_modulus, film.lub_params, F, 0.0, False)
+    h, pb = F[K.F_H], F[K.F_PB]
+    pb_ref = asperity_pressure_np(h, sigma, b.asperity_k, b.composite_modulus)[0]
+    np.testing.assert_allclose(pb, pb_ref, rtol=1e-12, atol=0.0)
+    np.testing.assert_allclose(h, hr + w * (p + pb), rtol=0.0, atol=1e-14 * C)
+    free = hr + w * p >= F52_TABLE_END * sigma
+    assert 0 < free.sum() < n and np.all(pb[free] == 0.0) and np.all(pb[~free & (h < 3 * sigma)] > 0.0)

@@ -453,12 +453,16 @@ class EHDBearings(_BearingLaw):
     max_friction_coefficient : float or None
         Plausibility bound of every accepted film's friction torque (:func:`friction_torque_bound`), in (0, 10];
         None: no check. An accepted step beyond it raises :class:`ConvergenceError` naming the bearing.
-    film_processes : 0, 1 or "auto"
+    film_processes : 0, 1, 2 or "auto"
         0 (default): all films in this process. 1: the films of the inner bearings (MB2-MB4,
         :func:`remote_bearings`) in a second process (:class:`FilmProcess`), solved at the same time as MB1 and
-        MB5 here (results identical). "auto": :func:`auto_film_processes` (1 on a second core, 0 in a worker of
-        a parallel run). It pays only on a free second core: the film solves are ~70-80 % of the flexible
-        90x24 cycle. The second process adds ~0.2-0.3 GB. Call :meth:`close` (or drop the object) to end it.
+        MB5 here (results identical). 2: MB2-MB3 and MB4-MB5 in two more processes, MB1 here
+        (:func:`film_groups`; opt-in: on the shared 2-core machine it was not faster than 1, 70.1-100.7 s against
+        78.5-86.0 s per cycle at load 2.2-3.3, benchmarks/cycle.py). "auto": :func:`auto_film_processes` (1 on a
+        second core, 0 in a worker of a parallel run). It pays only on a free second core: the film solves are
+        ~70-80 % of the flexible 90x24 cycle. Each film process adds ~0.2-0.3 GB. :attr:`quiet_wait` sums the
+        waits for them that their CPU times imply on a quiet 2-core machine (a load-independent benchmark
+        measure). Call :meth:`close` (or drop the object) to end them.
     """
 
     def __init__(self, solvers, *, tangent_every=4, slow_newton=4, tangent_move=0.01, friction_tangent=False,

@@ -150,13 +150,14 @@ def run_cycles(engine, speed_rpm, curve, *, bearings="ehd", crankshaft="flexible
     step_control : dict or None
         Extra keyword arguments of :class:`crankehd.mbs.simulate.Integrator` (e.g. ``min_step_deg``,
         ``thin_film_ratio``, ``chunk_deg``).
-    film_processes : "auto" (default), 0 or 1
+    film_processes : "auto" (default), 0, 1 or 2
         1: solve the films of MB2-MB4 in a second process (:class:`crankehd.mbs.coupling.EHDBearings`, identical
-        results) while this one solves MB1, MB5 and the multibody step; "auto" chooses 1 when a second core is
-        there and this is not a worker of a parallel run (:func:`crankehd.mbs.coupling.auto_film_processes`),
-        else 0. Benchmark (benchmarks/cycle.py, 1600 rpm fired, flexible 90x24, quiet machine): 93.8 s per
-        cycle serial, 63.9 s with the former MB2/MB4 split, see the issue note for the present numbers. Pass 0
-        when the cores are busy anyway (designs of experiments run points in parallel).
+        results) while this one solves MB1, MB5 and the multibody step; 2: two film processes (opt-in);
+        "auto" chooses 1 when a second core is there and this is not a worker of a parallel run
+        (:func:`crankehd.mbs.coupling.auto_film_processes`), else 0. Benchmark (benchmarks/cycle.py, 1600 rpm
+        fired, flexible 90x24): 93.8 s per cycle serial and 63.9 s with the former MB2/MB4 split on a quiet
+        machine (lead, 4cd2ad5); see the issue note for the present numbers. Pass 0 when the cores are busy
+        anyway (designs of experiments run points in parallel).
     """
     from ..analysis.cycle import CycleRecorder, write_cycle_result
     from .coupling import EHDBearings, LinearBearings

@@ -4,7 +4,7 @@
 Run: /work/main/.venv/bin/python benchmarks/cycle.py [--grid 90x24] [--step-deg 0.5] [--degrees 720]
      [--crankshaft rigid|flexible] [--modes 20] [--friction-tangent] [--newton-abs-tolerance N]
      [--tangent-every N] [--linear-solver EXUdense|EigenDense] [--film-processes auto|0|1]
-     [--min-step-deg D] [--thin-film-ratio R] [--json FILE]
+     [--min-step-deg D] [--thin-film-ratio R] [--json FILE] [--speed RPM] [--motored]
 Default: the settings of ``crankehd run`` with no options (read from its argument parser: grid, step, crankshaft,
 modes; the coupling and Newton settings are those of ``run_cycles`` and ``Integrator``), one full 720 deg cycle
 after a 20 deg run-in (not timed: Numba compilation, the journals settle). ``--crankshaft flexible --modes 20`` is
@@ -124,18 +124,20 @@ def main():
     ap.add_argument("--thin-film-ratio", type=float, default=None,
                     help="halve the step below this x radial clearance (Integrator default: 4 roughnesses)")
     ap.add_argument("--json", default=None, help="write timings and results to this file")
+    ap.add_argument("--speed", type=float, default=1600.0, help="crank speed (rpm); the benchmark is 1600")
+    ap.add_argument("--motored", action="store_true", help="motored instead of fired (step studies)")
     ap.add_argument("--friction-tangent", action="store_true",
                     help="add the finite-difference friction row and spin column to the connector tangent")
     args = ap.parse_args()
     grid = parse_grid(args.grid)
     engine = load_engine()
-    curve = curve_for(engine, 1600.0)
+    curve = curve_for(engine, args.speed, motored=args.motored)
     reduced = None
     if args.crankshaft == "flexible":
         from crankehd.fem.reduced import reduced_crankshaft
         reduced = reduced_crankshaft(engine, modes=args.modes or None)
     bearings, oil = engine_bearings(engine, grid=grid)
-    model = build_crank_train(engine, curve, 1600.0, start_angle_deg=-RUN_IN_DEG, crankshaft=args.crankshaft,
+    model = build_crank_train(engine, curve, args.speed, start_angle_deg=-RUN_IN_DEG, crankshaft=args.crankshaft,
                               reduced=reduced)
     law = EHDBearings([FilmSolver(b, oil) for b in bearings], friction_tangent=args.friction_tangent,
                       tangent_every=args.tangent_every, film_processes=check_film_processes(args.film_processes))
@@ -183,7 +185,7 @@ def main():
     scale = 720.0 / max(done_deg, 1e-9)
     mem = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0 + child_mem
     modes = model.flexible[0].n_modes if model.flexible is not None else 0
-    print(f"full cycle, 1600 rpm fired, {args.crankshaft} crank ({modes} modal coordinates), grid "
+    print(f"full cycle, {args.speed:g} rpm {'motored' if args.motored else 'fired'}, {args.crankshaft} crank ({modes} modal coordinates), grid "
           f"{grid[0]}x{grid[1]}, step {args.step_deg:g} deg, tangent every {law.tangent_every} steps, Newton "
           f"tolerance {integ.settings.timeIntegration.newton.absoluteTolerance:g} N, linear solver "
           f"{integ.settings.linearSolver.solverType}, friction tangent {'on' if law.friction_tangent else 'off'}, "

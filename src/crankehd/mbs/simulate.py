@@ -235,7 +235,15 @@ class Integrator:
         Flexible crank (20 modes, 90x24, shell edge relief, 10 N Newton tolerance), against 0.25 deg everywhere
         (2880 steps, 4881.2 W): this rule (1960 steps) 4874.7 W, per bearing within 0.32 % except MB5 -0.99 %;
         0.5 deg without halving (1440 steps) 4860.8 W, MB1 -0.73 %, MB5 -1.33 % (measured): the halving is kept,
-        and MB5's friction power is converged in the step only to about 1 %."""
+        and MB5's friction power is converged in the step only to about 1 %.
+        Again with the housing compliance (1600 rpm fired, flexible 20 modes, 90x24, full cycle, benchmarks/cycle.py
+        --min-step-deg / --thin-film-ratio / --step-deg; 0.125 deg everywhere as the reference, 5760 steps):
+        this rule (1920 steps) 811.33 W against 814.53 W, every bearing within 0.5 % except MB5 -1.86 %, MB5
+        h_min -0.6811 vs -0.6813 um, p_max -0.28 %, p_asp -0.04 %. Without halving (1440 steps) MB5 +0.56 %
+        against this rule, its h_min 0.034 um deeper and p_asp +7.3 % (fails the 0.5 % rule of the speed brief).
+        Halving below 3 sigma (1700 steps): within 0.28 % of this rule in every friction power and MB5 h_min,
+        p_max, p_asp at 1600 and 2400 rpm fired (-12 % steps), but at 800 rpm fired MB5 h_min 1.5112 against
+        1.5224 um (-0.74 %): 4 sigma is kept."""
         if self.thin_film_ratio is not None:
             return self.thin_film_ratio * self._clearance()
         return 4.0 * self.model.engine.main_bearings.composite_roughness

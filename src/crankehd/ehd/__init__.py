@@ -9,6 +9,14 @@ Public API::
     FilmSolver, EvaluationResult, SteadyResult
 """
 
+from pathlib import Path as _Path
+
+from ..numba_cache import invalidate_stale_cache as _invalidate_stale_cache
+
+# the kernels of film.py inline those of roughness, contact, lubricant and linalg: drop the whole package's cache
+# when any of its sources changed (Numba checks only each kernel's own file)
+_invalidate_stale_cache(_Path(__file__).parent)
+
 from .bearing import DEFAULT_GRID, Bearing, Groove, OilHole
 from .solver import EvaluationResult, FilmSolver, SteadyResult, film_temperature_rise, steady_state, \
     steady_state_for_load

@@ -4,7 +4,7 @@
 Run: /work/main/.venv/bin/python benchmarks/cycle.py [--grid 90x24] [--step-deg 0.5] [--degrees 720]
      [--crankshaft rigid|flexible] [--modes 20] [--friction-tangent] [--newton-abs-tolerance N]
      [--tangent-every N] [--linear-solver EXUdense|EigenDense] [--film-processes auto|0|1]
-     [--min-step-deg D] [--thin-film-ratio R] [--json FILE] [--speed RPM] [--motored]
+     [--min-step-deg D] [--thin-film-ratio R] [--chunk-deg D] [--json FILE] [--speed RPM] [--motored]
 Default: the settings of ``crankehd run`` with no options (read from its argument parser: grid, step, crankshaft,
 modes; the coupling and Newton settings are those of ``run_cycles`` and ``Integrator``), one full 720 deg cycle
 after a 20 deg run-in (not timed: Numba compilation, the journals settle). ``--crankshaft flexible --modes 20`` is
@@ -125,6 +125,7 @@ def main():
                     help="halve the step below this x radial clearance (Integrator default: 4 roughnesses)")
     ap.add_argument("--json", default=None, help="write timings and results to this file")
     ap.add_argument("--speed", type=float, default=1600.0, help="crank speed (rpm); the benchmark is 1600")
+    ap.add_argument("--chunk-deg", type=float, default=None, help="step-control chunk (deg), Integrator default")
     ap.add_argument("--motored", action="store_true", help="motored instead of fired (step studies)")
     ap.add_argument("--friction-tangent", action="store_true",
                     help="add the finite-difference friction row and spin column to the connector tangent")
@@ -150,6 +151,8 @@ def main():
         options["min_step_deg"] = args.min_step_deg
     if args.thin_film_ratio is not None:
         options["thin_film_ratio"] = args.thin_film_ratio
+    if args.chunk_deg is not None:
+        options["chunk_deg"] = args.chunk_deg
     integ = Integrator(model, law, step_deg=args.step_deg, **options)
     try:
         integ.advance(RUN_IN_DEG)  # run-in (Numba compilation, the journals settle), not timed

@@ -243,7 +243,9 @@ class Integrator:
         against this rule, its h_min 0.034 um deeper and p_asp +7.3 % (fails the 0.5 % rule of the speed brief).
         Halving below 3 sigma (1700 steps): within 0.28 % of this rule in every friction power and MB5 h_min,
         p_max, p_asp at 1600 and 2400 rpm fired (-12 % steps), but at 800 rpm fired MB5 h_min 1.5112 against
-        1.5224 um (-0.74 %): 4 sigma is kept."""
+        1.5224 um (-0.74 %): 4 sigma is kept. Chunks of 5 deg instead of 10 (the halving follows the thin films
+        more closely): -4 % steps at 1600 rpm with every value within 0.02 %, but at 2400 rpm fired MB5 h_min
+        0.6377 against 0.6265 um (+1.8 %) and p_asp -4.6 %: 10 deg is kept."""
         if self.thin_film_ratio is not None:
             return self.thin_film_ratio * self._clearance()
         return 4.0 * self.model.engine.main_bearings.composite_roughness

@@ -156,3 +156,53 @@ def test_input_errors():
     with pytest.raises(InputError, match="H"):
         shear_flow_factor_np([1.0, np.inf])
     assert shear_stress_factors_np(np.ones((2, 3)))[0].shape == (2, 3)
+
+
+def _untruncated_phi_f_series(H):
+    """The 16-term series 1 + sum_k E[u^2k] z^-2k and its z-slope, summed in full (the kernel's arithmetic)."""
+    from crankehd.ehd.roughness import _F_MOMENTS
+    z = H / 3.0
+    inv2 = 1.0 / (z * z)
+    f, df_dz, term = 1.0, 0.0, 1.0
+    for k in range(_F_MOMENTS.size):
+        term *= inv2
+        f += _F_MOMENTS[k] * term
+        df_dz += -2.0 * (k + 1) * _F_MOMENTS[k] * term / z
+    return f, df_dz / 3.0
+
+
+def test_fast_paths_give_the_same_bits():
+    """Exact fast paths (speed only): the phi_f series stopped below half an ulp, the value-only kernels and the
+    flat tail of phi_x give bit for bit what the full arithmetic gives (IEEE double: x + t == x for
+    |t| <= 2^-54 |x|)."""
+    from numba import njit
+
+    from crankehd.ehd.roughness import (_FP_H_ONE, _PX_H_ONE, pressure_flow_factor_flat_above,
+                                        pressure_flow_factor_value, shear_stress_factor_values)
+    H_series = np.concatenate([np.geomspace(9.0 + 1e-12, 1e4, 3001), [np.nextafter(9.0, 10.0)]])
+    phi_f, dphi_f = shear_stress_factors_np(H_series)[:2]
+    ref = np.array([_untruncated_phi_f_series(h) for h in H_series])
+    assert np.array_equal(phi_f, ref[:, 0]) and np.array_equal(dphi_f, ref[:, 1])
+    H = np.concatenate([np.linspace(-40.0, 40.0, 80001), np.geomspace(8.0, 1e4, 20001),
+                        [3.0, 7.0, 9.0, _FP_H_ONE, np.nextafter(_FP_H_ONE, 0.0), _PX_H_ONE[3]]])
+
+    @njit
+    def values(H, gamma, out):
+        for i in range(H.size):
+            out[0, i], out[1, i], out[2, i] = shear_stress_factor_values(H[i])
+            out[3, i] = pressure_flow_factor_value(H[i], gamma)
+
+    for gamma in (1 / 9, 0.2, 1 / 3, 0.5, 1.0, 2.0, 9.0):
+        out = np.empty((4, H.size))
+        values(H, gamma, out)
+        full = shear_stress_factors_np(H)
+        assert np.array_equal(out[0], full[0]) and np.array_equal(out[1], full[2])
+        assert np.array_equal(out[2], full[4])
+        phx, dphx = pressure_flow_factor_np(H, gamma)
+        assert np.array_equal(out[3], phx)
+        flat = pressure_flow_factor_flat_above(gamma)
+        tail = H >= flat
+        assert (gamma > 1.0 and flat == np.inf) or (tail.any() and np.all(phx[tail] == 1.0))
+        assert np.all(np.abs(dphx[tail]) * H[tail] < 2.0**-56)
+    # the thresholds are where the exp's term drops below half an ulp of 1 (and not far beyond)
+    assert 1.0 - 1.40 * math.exp(-0.66 * _FP_H_ONE) == 1.0 and 1.40 * math.exp(-0.66 * (_FP_H_ONE - 0.1)) > 2**-54

@@ -51,7 +51,8 @@ from numba import njit
 from .contact import F52_TABLE_END, asperity_pressure
 from .lubricant import density_kernel, viscosity_kernel
 from .linalg import _U, _lu_solve_columns, _lu_solve_columns_transposed, _lu_solve_inplace, transposed_residual
-from .roughness import pressure_flow_factor, shear_flow_factor, shear_stress_factors
+from .roughness import (pressure_flow_factor, pressure_flow_factor_flat_above, pressure_flow_factor_value,
+                        shear_flow_factor, shear_stress_factor_values, shear_stress_factors)
 
 INV_SQRT_2PI = 1.0 / math.sqrt(2.0 * math.pi)
 GAP_FLOOR = 1e-2  # residual gap, in units of the composite roughness sigma (see avg_gap)
@@ -141,6 +142,7 @@ def node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_sta
     n = p.shape[0]
     contact = sigma > 0.0 and k_gt > 0.0 and e_star > 0.0
     h_free = F52_TABLE_END * sigma      # F_5/2 = 0 (exactly, with its slope) from there on (contact module)
+    px_flat = max(pressure_flow_factor_flat_above(gamma), 10.0)   # (> 9: avg_gap's exact h_T = h there)
     ok = True
     for kk in range(n):
         k = _U(kk)
@@ -175,8 +177,15 @@ def node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_sta
             h = 1e-300
         hT, dhT, d2hT = avg_gap(h, sigma)
         if sigma > 0.0:
-            phx, dphx = pressure_flow_factor(h / sigma, gamma)
-            dphx = dphx / sigma
+            H = h / sigma
+            if not derivs or H >= px_flat:
+                # lean: the slope is not read; past px_flat it only enters dg_dh as dphx hT^3 next to
+                # 3 phx hT^2 dhT with hT = h, dhT = 1 (avg_gap, H > 9), relative size H dphx/dH / 3 < 2^-56:
+                # below round-off, so 0 gives the same bits
+                phx, dphx = pressure_flow_factor_value(H, gamma), 0.0
+            else:
+                phx, dphx = pressure_flow_factor(H, gamma)
+                dphx = dphx / sigma
         else:
             phx, dphx = 1.0, 0.0
         c12 = 1.0 / (12.0 * eta)
@@ -774,7 +783,7 @@ def post_process(p, theta, F, nz, nt, ds, dz, radius, angle, zc, uj, us, sigma, 
             eta = F[F_ETA, k]
             if sigma > 0.0:
                 Hs = max(h / sigma, 1e-3)
-                phf, _a, phfs, _b, phfp, _c = shear_stress_factors(Hs)
+                phf, phfs, phfp = shear_stress_factor_values(Hs)   # the values alone (no slopes, exp skipped)
                 hh = max(h, 1e-3 * sigma)
             else:
                 phf, phfs, phfp = 1.0, 0.0, 1.0

@@ -82,6 +82,9 @@ __all__ = [
     "shear_flow_factor",
     "shear_stress_factors",
     "mean_gap",
+    "pressure_flow_factor_value",
+    "pressure_flow_factor_flat_above",
+    "shear_stress_factor_values",
     "pressure_flow_factor_np",
     "shear_flow_factor_np",
     "shear_stress_factors_np",
@@ -122,6 +125,29 @@ _F_EPS_STAR = 1.0 / 300.0
 _F_SERIES_Z = 3.0  # H > 9: the series (error < 1e-15) instead of the closed form, which cancels
 # E[u^2k] of the density (35/32)(1 - u^2)^3 on [-1, 1]: (35/32) B(k + 1/2, 4), k = 1..16 (k = 0 gives 1).
 _F_MOMENTS = np.array([35.0 / 32.0 * _beta_function(k + 0.5, 4.0) for k in range(1, 17)])
+
+# Exact fast paths (speed, not model): |t| <= 2^-54 |x| gives x + t == x in IEEE double (half an ulp of x is at
+# least 2^-54 |x|; a tie rounds to the even neighbour, x itself, when x = 1), so a term that small is skipped
+# without changing a bit of the result.
+_ROUND = 2.0**-54
+
+
+def _exp_flat_threshold(amplitude, rate, weight_power=0, bits=54):
+    """Smallest H (with margin) from which amplitude H^weight_power exp(-rate H) < 2^-bits (falling there)."""
+    H = 1.0 / rate + 1.0
+    for _ in range(60):   # fixed point of rate H = ln(amplitude H^p) + bits ln 2 (converges: d/dH = p/(rate H))
+        H = (math.log(amplitude * H**weight_power) + bits * math.log(2.0)) / rate
+    return H * (1.0 + 1e-9) + 1e-9
+
+
+# phi_x = 1 - C exp(-r H) (gamma <= 1) is exactly 1.0 from _PX_H_ONE[k] on; from _PX_H_FLAT[k] on, also
+# H |dphi_x/dH| = r C H exp(-r H) < 2^-56 (the slope term in any sum with O(1) terms is below round-off).
+_PX_H_ONE = np.array([_exp_flat_threshold(_PX_C[k], _PX_R[k]) if _GAMMAS[k] <= 1.0 else np.inf
+                      for k in range(_GAMMAS.size)])
+_PX_H_FLAT = np.array([_exp_flat_threshold(_PX_C[k] * _PX_R[k], _PX_R[k], 1, 56) if _GAMMAS[k] <= 1.0
+                       else np.inf for k in range(_GAMMAS.size)])
+# phi_fp = 1 - 1.40 exp(-0.66 H) is exactly 1.0 from here on
+_FP_H_ONE = _exp_flat_threshold(_FP_D, _FP_S)
 
 
 @njit(cache=True)
@@ -202,6 +228,44 @@ def pressure_flow_factor(H, gamma):
 
 
 @njit(cache=True)
+def pressure_flow_factor_value(H, gamma):
+    """phi_x(H, gamma) alone: the value of :func:`pressure_flow_factor`, bit for bit (Numba kernel, scalar).
+
+    Cheaper where 1 - C exp(-r H) is exactly 1.0 in double precision (gamma <= 1 and H >= ~66 for gamma = 1):
+    the exp is not evaluated there.
+    """
+    if gamma == 1.0:
+        return _phi_x_value_entry(H, _ISOTROPIC)
+    k, w = _gamma_bracket(gamma)
+    f_lo = _phi_x_value_entry(H, k)
+    if w == 0.0:
+        return f_lo
+    f_hi = _phi_x_value_entry(H, k + 1)
+    return (1.0 - w) * f_lo + w * f_hi
+
+
+@njit(cache=True)
+def _phi_x_value_entry(H, k):
+    if H >= _PX_H_ONE[k]:
+        return 1.0
+    return _phi_x_entry(H, k)[0]
+
+
+@njit(cache=True)
+def pressure_flow_factor_flat_above(gamma):
+    """H (-) from which phi_x(H, gamma) is exactly its value at infinity's side: the value equals
+    :func:`pressure_flow_factor_value` (1.0 for gamma = 1) and ``H |dphi_x/dH| < 2^-56``, so a slope term
+    ``dphi_x/dH * H * X`` next to an O(X) term is below round-off. inf for gamma > 1 (the power-law tail never is).
+    """
+    if gamma == 1.0:
+        return _PX_H_FLAT[_ISOTROPIC]
+    k, w = _gamma_bracket(gamma)
+    if w == 0.0:
+        return _PX_H_FLAT[k]
+    return max(_PX_H_FLAT[k], _PX_H_FLAT[k + 1])
+
+
+@njit(cache=True)
 def _phi_s_low(H, k):
     """The H <= 5 branch A1 H^a1 exp(-a2 H + a3 H^2), for H > 0."""
     a1 = _PS_ALPHA1[k]
@@ -256,8 +320,13 @@ def _phi_f_separated(H):
         term = 1.0
         for k in range(_F_MOMENTS.size):
             term *= inv2
-            f += _F_MOMENTS[k] * term
-            df_dz += -2.0 * (k + 1) * _F_MOMENTS[k] * term / z
+            t = _F_MOMENTS[k] * term
+            dt = -2.0 * (k + 1) * _F_MOMENTS[k] * term / z
+            # the terms fall (by >= 9x) in both sums: once both are below half an ulp, no later one counts
+            if t <= _ROUND * f and -dt <= _ROUND * -df_dz:
+                break
+            f += t
+            df_dz += dt
         return f, df_dz / 3.0
     one_m = 1.0 - z * z
     cube = one_m * one_m * one_m
@@ -269,6 +338,21 @@ def _phi_f_separated(H):
     dq = -6.0 * z * one_m * one_m * log_term + cube * dlog
     c = 35.0 / 32.0
     return c * z * (q + poly), c * (q + poly + z * (dq + dpoly)) / 3.0
+
+
+@njit(cache=True)
+def _phi_f_series_value(z):
+    """The value of _phi_f_separated's series for z = H/3 > 3, bit for bit, summed only while terms count."""
+    inv2 = 1.0 / (z * z)
+    f = 1.0
+    term = 1.0
+    for k in range(_F_MOMENTS.size):
+        term *= inv2
+        t = _F_MOMENTS[k] * term
+        if t <= _ROUND * f:
+            break
+        f += t
+    return f
 
 
 @njit(cache=True)
@@ -297,6 +381,44 @@ def _phi_fs_fit(H):
 
 
 @njit(cache=True)
+def _phi_f(H):
+    """phi_f and its slope, any H (module docstring)."""
+    if H > 3.0:
+        return _phi_f_separated(H)
+    if H >= _F_HLO:
+        g, dg = _phi_f_ratio_touching(H)
+    else:
+        g0, dg0 = _phi_f_ratio_touching(_F_HLO)
+        g, dg = _continue_below(H, _F_HLO, g0, dg0, 0.0)
+    return H * g, g + H * dg
+
+
+@njit(cache=True)
+def shear_stress_factor_values(H):
+    """(phi_f, phi_fs, phi_fp): the values of :func:`shear_stress_factors`, bit for bit (Numba kernel, scalar).
+
+    For post-processing, which needs no slopes: the phi_f series (H > 9) stops at its first term below half an
+    ulp, phi_fs = 0 costs nothing for H >= 7, and phi_fp is exactly 1.0 (no exp) for H >= ~57.
+    """
+    z = H / 3.0
+    if z > _F_SERIES_Z:
+        phi_f = _phi_f_series_value(z)
+    else:
+        phi_f = _phi_f(H)[0]
+    if H >= _FS_OFF_HI or H <= 0.0:
+        phi_fs = 0.0
+    else:
+        phi_fs = shear_stress_factors(H)[2]
+    if H >= _FP_H_ONE:
+        phi_fp = 1.0
+    elif H >= _FP_HMIN:
+        phi_fp = 1.0 - _FP_D * math.exp(-_FP_S * H)
+    else:
+        phi_fp = shear_stress_factors(H)[4]
+    return phi_f, phi_fs, phi_fp
+
+
+@njit(cache=True)
 def shear_stress_factors(H):
     """Patir-Cheng shear stress factors for isotropic roughness and their slopes (Numba kernel, scalar).
 
@@ -304,16 +426,7 @@ def shear_stress_factors(H):
     docstring for the fits, the continuations and how the mean shear stress uses them. phi_f has the sign of H
     (phi_f / H > 0 everywhere), phi_fs >= 0 and phi_fs = 0 for H <= 0 or H >= 7, phi_fp > 0.
     """
-    # phi_f
-    if H > 3.0:
-        phi_f, dphi_f = _phi_f_separated(H)
-    else:
-        if H >= _F_HLO:
-            g, dg = _phi_f_ratio_touching(H)
-        else:
-            g0, dg0 = _phi_f_ratio_touching(_F_HLO)
-            g, dg = _continue_below(H, _F_HLO, g0, dg0, 0.0)
-        phi_f, dphi_f = H * g, g + H * dg
+    phi_f, dphi_f = _phi_f(H)
     # phi_fs
     if H >= _FS_OFF_HI or H <= 0.0:
         phi_fs, dphi_fs = 0.0, 0.0

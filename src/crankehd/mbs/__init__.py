@@ -4,12 +4,13 @@ Public API::
 
     run_cycles(engine, speed_rpm, curve, *, bearings="ehd", crankshaft="flexible", grid=(90, 24), step_deg=0.5,
                max_cycles=4, tolerance=0.01, out_dir=None, progress=False, run_in_deg=90.0, reduced=None,
-               modal_damping_ratio=None, step_control=None, film_processes=0, ...) -> (CycleResult, info)
+               modal_damping_ratio=None, step_control=None, film_processes="auto", ...) -> (CycleResult, info)
     build_crank_train(engine, curve, speed_rpm, *, start_angle_deg=0.0, mechanism="full", crankshaft="rigid",
                       reduced=None, modal_damping_ratio=None, ...) -> CrankTrain
     add_crankshaft(mbs, reduced, ...) -> FlexibleCrankshaft   the CMS crankshaft with virtual-node ring markers
     EHDBearings(solvers, tangent_every=4, tangent_move=0.01, friction_tangent=False,
-                max_friction_coefficient=0.5, film_processes=0), LinearBearings(...), UserFunctionBearings(solvers)
+                max_friction_coefficient=0.5, film_processes=0 | 1 | 2 | "auto"), LinearBearings(...),
+                UserFunctionBearings(solvers)
     friction_torque_bound(bearing, load) -> N m; check_friction_torque(name, bearing, result)  plausibility
     Integrator(model, law, *, step_deg=0.5, ...).advance(angle_deg)                 stepping with step control
     energy_balance(samples, model), force_balance(samples, model),

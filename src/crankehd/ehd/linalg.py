@@ -297,9 +297,11 @@ def _numeric_lu(Fp, Fi, Fd, sn_end, amap, avals, pivot_tol, F, x, tmp):
                         x[_U(Fi[uq])] -= F[uq] * xk
             else:
                 for c in range(k, k + g - 1):
-                    xc = x[c]
-                    for cc in range(c + 1, k + g):
-                        x[cc] -= F[Fd[c] + (cc - c)] * xc
+                    xc = x[_U(c)]
+                    if xc != 0.0:
+                        d = Fd[_U(c)] - c
+                        for cc in range(c + 1, k + g):
+                            x[_U(cc)] -= F[_U(d + cc)] * xc
                 last = k + g - 1
                 t = Fp[last + 1] - Fd[last] - 1
                 nonzero = False
@@ -309,13 +311,28 @@ def _numeric_lu(Fp, Fi, Fd, sn_end, amap, avals, pivot_tol, F, x, tmp):
                         break
                 if nonzero:      # (fixed-pressure cells give zero columns: skip them as the scalar path does)
                     for r in range(t):
-                        tmp[r] = 0.0
-                    for c in range(k, k + g):
-                        xc = x[c]
+                        tmp[_U(r)] = 0.0
+                    # four supernode columns per pass over tmp: one load and store of tmp per 4 multiply-adds
+                    # (measured at 90x24: numeric LU 595 -> 478 us; one column per pass was store-bound)
+                    c = k
+                    while c + 3 < k + g:
+                        x0, x1, x2, x3 = x[_U(c)], x[_U(c + 1)], x[_U(c + 2)], x[_U(c + 3)]
+                        b0 = _U(Fp[_U(c + 1)] - t)
+                        b1 = _U(Fp[_U(c + 2)] - t)
+                        b2 = _U(Fp[_U(c + 3)] - t)
+                        b3 = _U(Fp[_U(c + 4)] - t)
+                        for r in range(t):
+                            ur = _U(r)
+                            tmp[ur] += (F[b0 + ur] * x0 + F[b1 + ur] * x1) + (F[b2 + ur] * x2 + F[b3 + ur] * x3)
+                        c += 4
+                    while c < k + g:
+                        xc = x[_U(c)]
                         if xc != 0.0:
-                            base = Fp[c + 1] - t
+                            b0 = _U(Fp[_U(c + 1)] - t)
                             for r in range(t):
-                                tmp[_U(r)] += F[_U(base + r)] * xc
+                                ur = _U(r)
+                                tmp[ur] += F[b0 + ur] * xc
+                        c += 1
                     rb = Fp[last + 1] - t
                     for r in range(t):
                         x[_U(Fi[_U(rb + r)])] -= tmp[_U(r)]

@@ -142,3 +142,26 @@ def test_limiting_shear_fields_pass_through_constructors():
         assert oil.limiting_shear_stress(1e8) == pytest.approx(2e6 + 0.075e8, rel=1e-15)
     with pytest.raises(InputError, match="limiting_shear_stress_0 = 0 Pa"):
         Lubricant.from_grade(105e-6, 14.5e-6, 880.0, limiting_shear_stress_0=0.0)
+
+
+def test_value_kernels_give_the_kernels_values_bit_for_bit():
+    """viscosity_value / density_value (the lean node fields' calls) equal the kernels' values exactly, over the
+    pressure range of an engine film and beyond (Roelands + Dowson-Higginson study oil, and constant oil)."""
+    from numba import njit
+
+    from crankehd.ehd.lubricant import density_value, viscosity_value
+
+    @njit
+    def run(p, params, out):
+        for i in range(p.size):
+            out[0, i] = viscosity_kernel(p[i], params)[0]
+            out[1, i] = viscosity_value(p[i], params)
+            out[2, i] = density_kernel(p[i], params)[0]
+            out[3, i] = density_value(p[i], params)
+
+    p = np.concatenate([np.geomspace(1e-3, 2e9, 20001), -np.geomspace(1e-3, 1e6, 101), [0.0]])
+    for oil in (Lubricant.study_oil(viscosity=9.6e-3, density=850.0), Lubricant(viscosity=9.6e-3, density=850.0)):
+        out = np.empty((4, p.size))
+        run(p, oil.kernel_params(), out)
+        assert np.array_equal(out[0], out[1]) and np.array_equal(out[2], out[3])
+        assert np.all(np.isfinite(out))

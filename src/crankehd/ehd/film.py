@@ -49,7 +49,7 @@ from numba import njit
 
 # --- physics kernels of the companion modules (contract in briefs/ehd_physics.md) ---------------------------------
 from .contact import F52_TABLE_END, asperity_pressure
-from .lubricant import density_kernel, viscosity_kernel
+from .lubricant import density_kernel, density_value, viscosity_kernel, viscosity_value
 from .linalg import _U, _lu_solve_columns, _lu_solve_columns_transposed, _lu_solve_inplace, transposed_residual
 from .roughness import (pressure_flow_factor, pressure_flow_factor_flat_above, pressure_flow_factor_value,
                         shear_flow_factor, shear_stress_factor_values, shear_stress_factors)
@@ -147,8 +147,12 @@ def node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_sta
     for kk in range(n):
         k = _U(kk)
         pk = p[k]
-        eta, deta = viscosity_kernel(pk, lub)
-        rho, drho = density_kernel(pk, lub)
+        if derivs:
+            eta, deta = viscosity_kernel(pk, lub)
+            rho, drho = density_kernel(pk, lub)
+        else:   # the same values, without the slopes' divisions
+            eta, deta = viscosity_value(pk, lub), 0.0
+            rho, drho = density_value(pk, lub), 0.0
         # gap with lining deformation
         h = hr[k]
         pb = 0.0
@@ -169,9 +173,6 @@ def node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_sta
                         break
         if contact and h < h_free:
             pb, dpb = asperity_pressure(h, sigma, k_gt, e_star)
-        den = 1.0 - winkler * dpb
-        dh_dp = winkler / den
-        dh_dhr = 1.0 / den
         if sigma <= 0.0 and h <= 0.0:
             ok = False
             h = 1e-300
@@ -190,13 +191,9 @@ def node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_sta
             phx, dphx = 1.0, 0.0
         c12 = 1.0 / (12.0 * eta)
         g = rho * phx * hT ** 3 * c12
-        dg_dh = rho * c12 * (dphx * hT ** 3 + phx * 3.0 * hT * hT * dhT)
-        dg_dp_direct = g * (drho / rho - deta / eta)
         u_rate = (h - hr[k] - u_old[k]) * inv_dt
         w = hr_dot[k] + u_rate
         hd = dhT * w
-        # d hd / dh at fixed w, and dw/dp, dw/dhr
-        dhd_dh = d2hT * w
         F[F_H, k] = h
         F[F_HT, k] = hT
         F[F_G, k] = g
@@ -208,6 +205,14 @@ def node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_sta
             if sfw != 0.0 and sigma > 0.0:
                 F[F_SF, k] = sigma * sfw * shear_flow_factor(h / sigma, gamma)[0]
             continue
+        # slopes (the lean call stops above: it reads none of them)
+        den = 1.0 - winkler * dpb
+        dh_dp = winkler / den
+        dh_dhr = 1.0 / den
+        dg_dh = rho * c12 * (dphx * hT ** 3 + phx * 3.0 * hT * hT * dhT)
+        dg_dp_direct = g * (drho / rho - deta / eta)
+        # d hd / dh at fixed w, and dw/dp, dw/dhr
+        dhd_dh = d2hT * w
         # totals wrt p
         F[D_P + 0, k] = dhT * dh_dp
         F[D_P + 1, k] = dg_dp_direct + dg_dh * dh_dp

@@ -54,7 +54,7 @@ from numba import njit
 from ..errors import InputError
 from ..validate import check_positive, check_range
 
-__all__ = ["Lubricant", "viscosity_kernel", "density_kernel", "walther_fit", "walther_kinematic_viscosity",
+__all__ = ["Lubricant", "viscosity_kernel", "density_kernel", "viscosity_value", "density_value", "walther_fit", "walther_kinematic_viscosity",
            "ROELANDS_PRESSURE_COEFFICIENT", "ROELANDS_Z", "ROELANDS_S0", "ROELANDS_LN_ETA_INF",
            "ROELANDS_T_INF", "DH_A", "DH_B"]
 
@@ -382,3 +382,22 @@ def density_kernel(p, params):
     b = params[P_DH_B]
     denominator = 1.0 + b * p
     return rho0 * (1.0 + a * p / denominator), rho0 * a / (denominator * denominator)
+
+
+@njit(cache=True)
+def viscosity_value(p, params):
+    """Viscosity (Pa s) alone: the value of :func:`viscosity_kernel`, bit for bit, without the slope's division."""
+    eta0 = params[P_VISCOSITY]
+    if params[P_PIEZOVISCOUS] == 0.0 or p <= 0.0:
+        return eta0
+    base = 1.0 + params[P_ROELANDS_PC] * p
+    return eta0 * math.exp(params[P_ROELANDS_ALPHA] * (base ** params[P_ROELANDS_Z] - 1.0))
+
+
+@njit(cache=True)
+def density_value(p, params):
+    """Density (kg/m^3) alone: the value of :func:`density_kernel`, bit for bit, without the slope's division."""
+    rho0 = params[P_DENSITY]
+    if params[P_COMPRESSIBLE] == 0.0 or p <= 0.0:
+        return rho0
+    return rho0 * (1.0 + params[P_DH_A] * p / (1.0 + params[P_DH_B] * p))

@@ -209,3 +209,17 @@ def test_transposed_residual_and_solve_match_scipy(m):
     lu = LA.FixedPatternSolver(90, 24, False, indptr, indices).factorize(vals)
     X = lu.solve_transposed(G)
     assert rel_err(X, spla.spsolve(A.T.tocsc(), G).reshape(n, m)) < 1e-10
+
+
+@pytest.mark.parametrize("nt,nz,sealed", GRIDS)
+def test_transposed_single_column_all_grids_match_superlu(nt, nz, sealed):
+    """The 1-column transposed solve (four partial sums per dot product, with the remainder loop for columns
+    shorter than 4) against SciPy's SuperLU of A^T, on every grid (short and long factor columns)."""
+    indptr, indices, _, _ = K.build_pattern(nt, nz, sealed)
+    rng = np.random.default_rng(7 * nt + nz)
+    vals, _ = dominant_values(indptr, indices, rng)
+    n = nt * nz
+    lu = LA.FixedPatternSolver(nt, nz, sealed, indptr, indices).factorize(vals)
+    b = rng.normal(size=n)
+    At = sp.csc_matrix((vals, indices, indptr), shape=(n, n)).T.tocsc()
+    assert rel_err(lu.solve_transposed(b), spla.splu(At, permc_spec="MMD_AT_PLUS_A").solve(b)) < 1e-10

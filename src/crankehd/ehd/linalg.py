@@ -296,12 +296,18 @@ def _numeric_lu(Fp, Fi, Fd, sn_end, amap, avals, pivot_tol, F, x, tmp):
                         uq = _U(q)
                         x[_U(Fi[uq])] -= F[uq] * xk
             else:
-                for c in range(k, k + g - 1):
-                    xc = x[_U(c)]
-                    if xc != 0.0:
-                        d = Fd[_U(c)] - c
-                        for cc in range(c + 1, k + g):
-                            x[_U(cc)] -= F[_U(d + cc)] * xc
+                c = k
+                while c + 2 < k + g:          # two columns of the block's triangle per pass (447 vs 468 us)
+                    d0 = Fd[_U(c)] - c
+                    d1 = Fd[_U(c + 1)] - c - 1
+                    x0 = x[_U(c)]
+                    x1 = x[_U(c + 1)] - F[_U(d0 + c + 1)] * x0
+                    x[_U(c + 1)] = x1
+                    for cc in range(c + 2, k + g):
+                        x[_U(cc)] = (x[_U(cc)] - F[_U(d0 + cc)] * x0) - F[_U(d1 + cc)] * x1   # (the 1-column order)
+                    c += 2
+                if c + 1 < k + g:
+                    x[_U(c + 1)] -= F[_U(Fd[_U(c)] + 1)] * x[_U(c)]
                 last = k + g - 1
                 t = Fp[last + 1] - Fd[last] - 1
                 nonzero = False
@@ -462,20 +468,42 @@ def _lu_solve_transposed1(Fp, Fi, Fd, F, perm, b):
     y = np.empty(n)
     for j in range(n):
         y[_U(j)] = b[_U(perm[_U(j)])]
+    # four partial sums per dot product: one sum is a single dependent add chain (measured at 90x24: 36.7 ->
+    # 33.5 us). (A helper function for the dot product, even inline="always", made the kernel 3x slower.)
     for j in range(n):
         uj = _U(j)
-        acc = y[uj]
-        for p in range(Fp[uj], Fd[uj]):
+        p, pd = Fp[uj], Fd[uj]
+        s0 = y[uj]
+        s1 = s2 = s3 = 0.0
+        while p + 3 < pd:
             q = _U(p)
-            acc -= F[q] * y[_U(Fi[q])]
-        y[uj] = acc / F[_U(Fd[uj])]
+            s0 -= F[q] * y[_U(Fi[q])]
+            s1 += F[q + _U(1)] * y[_U(Fi[q + _U(1)])]
+            s2 += F[q + _U(2)] * y[_U(Fi[q + _U(2)])]
+            s3 += F[q + _U(3)] * y[_U(Fi[q + _U(3)])]
+            p += 4
+        while p < pd:
+            q = _U(p)
+            s0 -= F[q] * y[_U(Fi[q])]
+            p += 1
+        y[uj] = (s0 - ((s1 + s2) + s3)) / F[_U(pd)]
     for j in range(n - 1, -1, -1):
         uj = _U(j)
-        acc = y[uj]
-        for p in range(Fd[uj] + 1, Fp[_U(j + 1)]):
+        p, p1 = Fd[uj] + 1, Fp[_U(j + 1)]
+        s0 = y[uj]
+        s1 = s2 = s3 = 0.0
+        while p + 3 < p1:
             q = _U(p)
-            acc -= F[q] * y[_U(Fi[q])]
-        y[uj] = acc
+            s0 -= F[q] * y[_U(Fi[q])]
+            s1 += F[q + _U(1)] * y[_U(Fi[q + _U(1)])]
+            s2 += F[q + _U(2)] * y[_U(Fi[q + _U(2)])]
+            s3 += F[q + _U(3)] * y[_U(Fi[q + _U(3)])]
+            p += 4
+        while p < p1:
+            q = _U(p)
+            s0 -= F[q] * y[_U(Fi[q])]
+            p += 1
+        y[uj] = s0 - ((s1 + s2) + s3)
     for j in range(n):
         b[_U(perm[_U(j)])] = y[_U(j)]
 

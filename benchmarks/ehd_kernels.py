@@ -6,8 +6,9 @@ Run: /work/main/.venv/bin/python benchmarks/ehd_kernels.py
 2. the film solver's kernels, each alone (us, the fastest of 200 calls: the least disturbed by other processes
    on a shared machine), on a real state of the benchmark orbit of benchmarks/ehd_solver.py (90x24 grooved
    bearing, step 50 of 100, eccentricity 0.95): node fields (full and the chord iterations' lean ones),
-   assembly, FB reduction, chord residual, one numeric LU factorisation, one triangular solve, one 4-column
-   transposed solve, the transposed residual, post-processing; with the factor's size and multiply-adds.
+   assembly, FB reduction, chord residual, one numeric LU factorisation, one triangular solve, one 1-column and
+   one 4-column transposed solve, the transposed residual, post-processing; with the factor's size and
+   multiply-adds.
 """
 
 import math
@@ -126,6 +127,12 @@ def solver_kernels():
         B[:] = G
         LA._lu_solve_columns_transposed(sym.Fp, sym.Fi, sym.Fd, Fv, sym.perm, B)
 
+    bt = f.rhs.copy()
+
+    def solve_t1():
+        bt[:] = f.rhs
+        LA._lu_solve_transposed1(sym.Fp, sym.Fi, sym.Fd, Fv, sym.perm, bt)
+
     uj = f.radius * OMEGA
     rows = [
         ("node_fields (full)", lambda: K.node_fields(*fields)),
@@ -140,6 +147,7 @@ def solver_kernels():
         ("numeric LU factorisation", lambda: LA._numeric_lu(sym.Fp, sym.Fi, sym.Fd, sym.sn_end, sym.amap, f.A,
                                                             LA.PIVOT_TOL, Fv, xw, tmp)),
         ("triangular solve (1 column)", solve),
+        ("transposed solve (1 column)", solve_t1),
         ("transposed solve (4 columns)", solve_t4),
         ("transposed residual (4 columns)", lambda: LA.transposed_residual(f.indptr, f.indices, f.A, G, G, out)),
         ("post_process", lambda: K.post_process(p, th, f.F, f.nz, f.nt, f.ds, f.dz, f.radius, f.angle, f.zc, uj,

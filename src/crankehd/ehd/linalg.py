@@ -297,14 +297,17 @@ def _numeric_lu(Fp, Fi, Fd, sn_end, amap, avals, pivot_tol, F, x, tmp):
                         x[_U(Fi[uq])] -= F[uq] * xk
             else:
                 c = k
-                while c + 2 < k + g:          # two columns of the block's triangle per pass (447 vs 468 us)
+                # two columns of the block's triangle per pass, each entry updated in the 1-column order (bit-
+                # identical; 90x24: 470 -> 444 us. Fusing the two updates, x -= (a x0 + b x1), changes the rounding
+                # and made the deep-contact test test_journal_pushed_deep_into_the_shell_converges[1.2] fail)
+                while c + 2 < k + g:
                     d0 = Fd[_U(c)] - c
                     d1 = Fd[_U(c + 1)] - c - 1
                     x0 = x[_U(c)]
                     x1 = x[_U(c + 1)] - F[_U(d0 + c + 1)] * x0
                     x[_U(c + 1)] = x1
                     for cc in range(c + 2, k + g):
-                        x[_U(cc)] = (x[_U(cc)] - F[_U(d0 + cc)] * x0) - F[_U(d1 + cc)] * x1   # (the 1-column order)
+                        x[_U(cc)] = (x[_U(cc)] - F[_U(d0 + cc)] * x0) - F[_U(d1 + cc)] * x1
                     c += 2
                 if c + 1 < k + g:
                     x[_U(c + 1)] -= F[_U(Fd[_U(c)] + 1)] * x[_U(c)]

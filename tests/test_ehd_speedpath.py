@@ -103,6 +103,42 @@ def test_lean_node_fields_fill_what_the_residual_reads():
         assert np.array_equal(full[row], lean[row]), row
 
 
+
+def test_flat_pressure_flow_factor_tail_keeps_the_film_conductance_slope():
+    """Past pressure_flow_factor_flat_above (H dphi_x/dH < 2^-56) node_fields drops phi_x's slope and skips its
+    exp: dg/dh_r must still equal, bit for bit, the formula with the exact slope (here rigid, no contact,
+    H = 10...300 across the thresholds 66.7 (value exactly 1) and 75.8 (slope below round-off) of gamma = 1)."""
+    from numba import njit
+
+    from crankehd.ehd import film as K
+    from crankehd.ehd.roughness import pressure_flow_factor, pressure_flow_factor_flat_above
+
+    @njit
+    def dg_dh_exact(h, eta, rho, sigma, gamma, out):
+        for i in range(h.size):
+            phx, dphx_dH = pressure_flow_factor(h[i] / sigma, gamma)
+            dphx = dphx_dH / sigma
+            hT, dhT = h[i], 1.0          # avg_gap for H > 9
+            c12 = 1.0 / (12.0 * eta[i])
+            out[i] = rho[i] * c12 * (dphx * hT ** 3 + phx * 3.0 * hT * hT * dhT)
+
+    sigma = 0.5e-6
+    b = Bearing(diameter=D, width=L, radial_clearance=C, grid=(60, 40), roughness=sigma)
+    oil = Lubricant(viscosity=9.6e-3, density=850.0, piezoviscous=True, compressible=True)
+    film = S._Film(b, oil)
+    n = film.n
+    rng = np.random.default_rng(1)
+    p = rng.uniform(0.0, 5e7, n)
+    hr = sigma * np.geomspace(10.0, 300.0, n)
+    assert hr[0] < pressure_flow_factor_flat_above(1.0) * sigma < hr[-1]
+    full = np.zeros((K.N_FIELDS, n))
+    assert K.node_fields(p, hr, np.zeros(n), np.zeros(n), 1e4, 0.0, sigma, 1.0, 0.0, 0.0, film.lub_params, full,
+                         0.0, True)
+    ref = np.empty(n)
+    dg_dh_exact(hr, full[K.F_ETA], full[K.F_RHO], sigma, 1.0, ref)
+    assert np.array_equal(full[K.D_HR + 1], ref)
+
+
 def _converged_film(grid=(60, 12)):
     b = Bearing(diameter=D, width=L, radial_clearance=C, grid=grid, grooves=(Groove(270, 90, 0.004),),
                 supply_pressure=0.5e6)

@@ -45,6 +45,13 @@ Continuations outside the fits (ours, declared): every factor is C1 everywhere a
 
 As H -> inf: phi_x, phi_f, phi_fp -> 1 and phi_s, phi_fs -> 0 (tests/test_ehd_roughness.py).
 
+Exact fast paths (speed only, the same bits; tests/test_ehd_roughness.py::test_fast_paths_give_the_same_bits):
+the phi_f series stops at its first term below half an ulp of the sum; the value-only kernels
+:func:`pressure_flow_factor_value` and :func:`shear_stress_factor_values` skip the exp where ``1 - C exp(-r H)``
+is exactly 1.0 in double precision (phi_x at gamma = 1 from H = 66.65, phi_fp from H = 57.22);
+:func:`pressure_flow_factor_flat_above` gives the H (75.82 at gamma = 1) beyond which also
+``H |dphi_x/dH| < 2^-56``, so a caller may drop the slope next to O(1) terms.
+
 Using them (Patir & Cheng 1978-79): with sigma_1, sigma_2 the RMS roughness of surfaces 1 and 2 and
 Vr_i = sigma_i^2 / sigma^2, the combined shear flow factor is Vr1 phi_s(H, gamma1) - Vr2 phi_s(H, gamma2) and the
 combined phi_fs is Vr1 phi_fs(gamma1) - Vr2 phi_fs(gamma2); both vanish for two equally rough surfaces of the same

@@ -326,3 +326,34 @@ def test_repeated_state_is_answered_from_the_last_evaluation(oil):
     r.commit()
     ref = r.evaluate(*state)
     assert np.allclose(a.force, ref.force, rtol=1e-9, atol=0) and np.allclose(t.stiffness, ref.stiffness, rtol=1e-7)
+
+
+def test_gap_continuation_recovers_a_deep_contact_state(monkeypatch):
+    # The last fallback of solve_robust (continuation in the rigid gap, from a lifted journal back down to the
+    # true state): cold solves of journals inside the shell are made to fail, as a round-off-level change once
+    # made the 1.2 c state above fail within its Newton budget; the continuation must reach the same converged
+    # film as the direct solve (reference: the unpatched solver at the same state).
+    from crankehd.analysis.bearing_setup import engine_bearings
+    from crankehd.config import load_engine
+    from crankehd.errors import ConvergenceError
+    from crankehd.ehd import solver as S
+    bearings, oil = engine_bearings(load_engine(), grid=(36, 9), viscosity=9.6e-3, radial_clearance=32.5e-6)
+    state = (0.0, -1.2 * 32.5e-6, 0.0, 0.0, 83.78)
+    direct = FilmSolver(bearings[0], oil).evaluate(*state, dt=1e-4)
+    real_solve = S._Film.solve
+    calls = {"cold_failed": 0, "lifted": 0}
+
+    def failing_cold_solve(self, ctx, p, th, max_iter=S.MAX_NEWTON):
+        if np.min(ctx["hr"]) < 0.0 and not np.any(p):
+            calls["cold_failed"] += 1
+            raise ConvergenceError("simulated: cold solve inside the shell")
+        if np.min(ctx["hr"]) > 0.0:
+            calls["lifted"] += 1
+        return real_solve(self, ctx, p, th, max_iter)
+
+    monkeypatch.setattr(S._Film, "solve", failing_cold_solve)
+    out = FilmSolver(bearings[0], oil).evaluate(*state, dt=1e-4)
+    assert calls["cold_failed"] >= 3 and calls["lifted"] >= 1      # the earlier fallbacks failed, the lift ran
+    assert np.allclose(out.force, direct.force, rtol=1e-8, atol=0.0)
+    assert abs(out.asperity_load - direct.asperity_load) <= 1e-8 * direct.asperity_load
+    assert abs(out.friction_torque - direct.friction_torque) <= 1e-8 * abs(direct.friction_torque)

@@ -86,6 +86,8 @@ REFRESH_CONTRACTION = 0.05
 #: tangent's refinement then factorises the converged matrix. Measured on the benchmark orbit (CPU time, load
 #: 3.4 on 2 cores): 12 cells 0.47 factorisations per evaluate without the tangent, mean 1.93-2.04 ms; 8 cells
 #: 0.56, 1.99-2.06 ms; 4 cells 0.78, 2.2-3.1 ms; 16 cells 0.41 but 2.9 ms (the cells' solves cost more).
+#: start of the gap continuation (last fallback of solve_robust): smallest rigid gap, in radial clearances
+GAP_CONTINUATION_START = 0.3
 SMW_TOL = 1e-6
 SMW_MAX_CELLS = 12
 #: the first trial after a commit may start from the last two committed films extrapolated in time (when that has
@@ -561,8 +563,43 @@ class _Film:
             step = min(2 * step, 1.0)
             if lam >= 1.0:
                 return pk, tk, lu, total_it, edge
-        raise ConvergenceError(f"film solve failed, also by continuation in the squeeze rate (reached "
-                               f"{lam:.3f} of it): {last}", state=self._state(ctx, p, th))
+        try:
+            return self._gap_continuation(ctx)
+        except ConvergenceError as exc:
+            raise ConvergenceError(f"film solve failed, also by continuation in the squeeze rate (reached "
+                                   f"{lam:.3f} of it) and in the gap ({exc}): {last}",
+                                   state=self._state(ctx, p, th)) from None
+
+    def _gap_continuation(self, ctx):
+        """Last fallback of :meth:`solve_robust` for a journal deep in its shell: solve with the rigid gap raised
+        everywhere by ``lift`` (so that its smallest value is GAP_CONTINUATION_START radial clearances), then lower
+        it back in adaptive steps, each warm-started from the previous one; the last solve is at the true gap.
+        Why: a cold Newton from a full film needs 50-75 of its 80 iterations at 1.2-2 c penetration (measured,
+        36x9 engine bearing), so a round-off-level change could push it over the budget."""
+        c = self.b.radial_clearance
+        lift = GAP_CONTINUATION_START * c - float(np.min(ctx["hr"]))
+        if not lift > 0.0:
+            raise ConvergenceError("no gap to continue in (the smallest gap is already large)")
+        n = self.n
+        sub = dict(ctx)
+        pk, tk = np.zeros(n), np.ones(n)
+        lam, step, solved, total_it = 0.0, 0.25, False, 0
+        while step > 1e-3:
+            trial = min(1.0, lam + step) if solved else 0.0
+            sub["hr"] = ctx["hr"] + (1.0 - trial) * lift
+            try:
+                pk2, tk2, lu, it, edge = self.solve(sub, pk, tk, max_iter=40)
+            except ConvergenceError:
+                if not solved:
+                    raise ConvergenceError("the lifted start did not converge") from None
+                step *= 0.5
+                continue
+            total_it += it
+            lam, pk, tk, solved = trial, pk2, tk2, True
+            if lam >= 1.0:
+                return pk, tk, lu, total_it, edge
+            step = min(2 * step, 1.0)
+        raise ConvergenceError(f"reached {lam:.3f} of the way down")
 
     def _state(self, ctx, p, th):
         return {"p": p.copy(), "theta": th.copy(), "hr": ctx["hr"].copy(), "hr_dot": ctx["hr_dot"].copy(),

@@ -221,3 +221,16 @@ def test_mass_conservation_with_shear_flow(oil):
     coarse, fine = cycle_imbalance(120), cycle_imbalance(240)
     assert fine < 1e-3                      # measured 7.6e-4 (1.38e-3 at 120 steps, 4.0e-4 at 480)
     assert 1.6 < coarse / fine < 2.4        # measured 1.81 (1.90 from 240 to 480 steps)
+
+
+def test_average_gap_is_continuous_where_its_gaussian_branch_ends():
+    # h_T = E[max(h + delta, 0)] (Patir & Cheng 1978; Wu & Zheng 1989) with the residual-gap floor
+    # sqrt(h_T^2 + (GAP_FLOOR sigma)^2) of film.avg_gap: its closed branch for H > 9 must meet the Gaussian one
+    # (value and slope to round-off); it used to drop the floor there, a jump of 6.2e-7 relative.
+    sigma = 0.4e-6
+    h = 9.0 * sigma
+    below = K.avg_gap(h * (1 - 1e-15), sigma)
+    above = K.avg_gap(h * (1 + 1e-15), sigma)
+    assert abs(above[0] - below[0]) <= 1e-14 * below[0]
+    assert abs(above[1] - below[1]) <= 1e-14
+    assert abs(above[0] - math.hypot(h, K.GAP_FLOOR * sigma)) <= 1e-14 * h

@@ -118,7 +118,7 @@ def test_flat_pressure_flow_factor_tail_keeps_the_film_conductance_slope():
         for i in range(h.size):
             phx, dphx_dH = pressure_flow_factor(h[i] / sigma, gamma)
             dphx = dphx_dH / sigma
-            hT, dhT = h[i], 1.0          # avg_gap for H > 9
+            hT, dhT, _ = K.avg_gap(h[i], sigma)
             c12 = 1.0 / (12.0 * eta[i])
             out[i] = rho[i] * c12 * (dphx * hT ** 3 + phx * 3.0 * hT * hT * dhT)
 

@@ -116,12 +116,15 @@ def avg_gap(h, sigma):
     if sigma <= 0.0:
         return h, 1.0, 0.0
     H = h / sigma
+    floor2 = (GAP_FLOOR * sigma) ** 2
     if H > 9.0:
-        return h, 1.0, 0.0
+        # erf(H/sqrt 2) is 1 and the Gaussian term below 1e-18 h here, but the floor still applies: returning h
+        # itself left a jump of (GAP_FLOOR/H)^2/2 = 6.2e-7 relative in h_T at H = 9
+        f = math.sqrt(h * h + floor2)
+        return f, h / f, floor2 / (f * f * f)
     cdf = 0.5 * (1.0 + math.erf(H / math.sqrt(2.0)))
     pdf = INV_SQRT_2PI * math.exp(-0.5 * H * H)
     u, du, d2u = h * cdf + sigma * pdf, cdf, pdf / sigma
-    floor2 = (GAP_FLOOR * sigma) ** 2
     f = math.sqrt(u * u + floor2)
     return f, u * du / f, (du * du * floor2 / (f * f) + u * d2u) / f
 

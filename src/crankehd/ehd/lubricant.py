@@ -65,7 +65,7 @@ ROELANDS_Z = 0.68                     # pressure exponent
 ROELANDS_T_INF = 138.0                # K
 #: cap of the piezoviscous exponent ln(eta/eta0): exp(690) ~ 1e299 keeps eta, 1/eta and the film conductance finite
 #: where Newton's trial iterates reach ~300 GPa (seen in the first steps of a coupled cycle: the slope was inf/inf,
-#: a NaN Jacobian row); no physical state comes near it (1 GPa gives an exponent of ~12 for the study oil)
+#: a NaN Jacobian row); no physical state comes near it (1 GPa gives an exponent of ~20 for the study oil)
 MAX_VISCOSITY_EXPONENT = 690.0
 ROELANDS_S0 = -1.1                    # temperature exponent
 DH_A = 0.6e-9                         # 1/Pa, Dowson-Higginson numerator

@@ -159,26 +159,9 @@ def test_value_kernels_give_the_kernels_values_bit_for_bit():
             out[2, i] = density_kernel(p[i], params)[0]
             out[3, i] = density_value(p[i], params)
 
-    p = np.concatenate([np.geomspace(1e-3, 2e9, 20001), np.geomspace(2e9, 1e14, 2001),   # beyond: the cap
-                        -np.geomspace(1e-3, 1e6, 101), [0.0]])
+    p = np.concatenate([np.geomspace(1e-3, 2e9, 20001), -np.geomspace(1e-3, 1e6, 101), [0.0]])
     for oil in (Lubricant.study_oil(viscosity=9.6e-3, density=850.0), Lubricant(viscosity=9.6e-3, density=850.0)):
         out = np.empty((4, p.size))
         run(p, oil.kernel_params(), out)
         assert np.array_equal(out[0], out[1]) and np.array_equal(out[2], out[3])
         assert np.all(np.isfinite(out))
-
-
-def test_viscosity_stays_finite_at_absurd_trial_pressures():
-    """Newton's trial iterates once reached ~3e11 Pa in a coupled cycle: the Roelands exponent overflowed, eta was
-    inf and its slope inf/inf = NaN. Beyond MAX_VISCOSITY_EXPONENT the law is flat (value finite, slope 0); below
-    it nothing changes (1 GPa: the uncapped formula of the module docstring, computed here by hand)."""
-    from crankehd.ehd.lubricant import MAX_VISCOSITY_EXPONENT
-    oil = Lubricant.study_oil(viscosity=9.6e-3, density=850.0)
-    params = oil.kernel_params()
-    for p in (3e11, 1e13, 1e18):
-        eta, slope = viscosity_kernel(p, params)
-        assert np.isfinite(eta) and slope == 0.0
-        assert eta == pytest.approx(9.6e-3 * math.exp(MAX_VISCOSITY_EXPONENT), rel=1e-12)
-    exponent = (math.log(9.6e-3) + 9.67) * ((1.0 + 5.1e-9 * 1e9) ** 0.68 - 1.0)
-    assert exponent < 30.0
-    assert viscosity_kernel(1e9, params)[0] == pytest.approx(9.6e-3 * math.exp(exponent), rel=1e-12)

@@ -63,10 +63,6 @@ ROELANDS_LN_ETA_INF = 9.67            # -ln(6.31e-5 Pa s)
 ROELANDS_PRESSURE_COEFFICIENT = 5.1e-9  # 1/Pa
 ROELANDS_Z = 0.68                     # pressure exponent
 ROELANDS_T_INF = 138.0                # K
-#: cap of the piezoviscous exponent ln(eta/eta0): exp(690) ~ 1e299 keeps eta, 1/eta and the film conductance finite
-#: where Newton's trial iterates reach ~300 GPa (seen in the first steps of a coupled cycle: the slope was inf/inf,
-#: a NaN Jacobian row); no physical state comes near it (1 GPa gives an exponent of ~20 for the study oil)
-MAX_VISCOSITY_EXPONENT = 690.0
 ROELANDS_S0 = -1.1                    # temperature exponent
 DH_A = 0.6e-9                         # 1/Pa, Dowson-Higginson numerator
 DH_B = 1.7e-9                         # 1/Pa, Dowson-Higginson denominator
@@ -369,10 +365,7 @@ def viscosity_kernel(p, params):
     z = params[P_ROELANDS_Z]
     base = 1.0 + c * p
     powered = base**z
-    exponent = alpha * (powered - 1.0)
-    if exponent > MAX_VISCOSITY_EXPONENT:   # only absurd trial iterates (~300 GPa): flat, finite, no inf/inf
-        return eta0 * math.exp(MAX_VISCOSITY_EXPONENT), 0.0
-    eta = eta0 * math.exp(exponent)
+    eta = eta0 * math.exp(alpha * (powered - 1.0))
     return eta, eta * alpha * z * c * powered / base
 
 
@@ -398,8 +391,7 @@ def viscosity_value(p, params):
     if params[P_PIEZOVISCOUS] == 0.0 or p <= 0.0:
         return eta0
     base = 1.0 + params[P_ROELANDS_PC] * p
-    return eta0 * math.exp(min(params[P_ROELANDS_ALPHA] * (base ** params[P_ROELANDS_Z] - 1.0),
-                               MAX_VISCOSITY_EXPONENT))
+    return eta0 * math.exp(params[P_ROELANDS_ALPHA] * (base ** params[P_ROELANDS_Z] - 1.0))
 
 
 @njit(cache=True)

@@ -535,7 +535,8 @@ class _Film:
 
     def solve_robust(self, ctx, p, th):
         """:meth:`solve` from the warm start, then from the full film, then by continuation in the squeeze rate
-        (film rate scaled from 0 to 1 in adaptive steps, each warm-started from the previous one)."""
+        (film rate scaled from 0 to 1 in adaptive steps, each warm-started from the previous one), then by
+        continuation in the gap (:meth:`_gap_continuation`)."""
         try:
             return self.solve(ctx, p, th)
         except ConvergenceError:
@@ -545,13 +546,28 @@ class _Film:
             return self.solve(ctx, np.zeros(n), np.ones(n))
         except ConvergenceError as exc:
             last = exc
+        hr_dot = ctx["hr_dot"]
+        done, lam, exc = self._continuation(ctx, "hr_dot", lambda s: s * hr_dot, np.zeros(n), np.ones(n), 0)
+        if done is not None:
+            return done
+        last = exc or last
+        try:
+            return self._gap_continuation(ctx)
+        except ConvergenceError as exc:
+            raise ConvergenceError(f"film solve failed, also by continuation in the squeeze rate (reached "
+                                   f"{lam:.3f} of it) and in the gap ({exc}): {last}",
+                                   state=self._state(ctx, p, th)) from None
+
+    def _continuation(self, ctx, name, value_at, pk, tk, total_it):
+        """Continuation of ``ctx[name] = value_at(s)`` from s = 0 (film (pk, tk) there, or the cold start) to
+        s = 1 in adaptive steps (first 0.25, halved after a failed solve, doubled after a converged one, given up
+        below 1e-3), each warm-started from the last converged one. Returns (solve result at s = 1 with the
+        iterations summed onto ``total_it``, or None; the s reached; the last ConvergenceError or None)."""
         sub = dict(ctx)
-        lam, step = 0.0, 0.25
-        pk, tk = np.zeros(n), np.ones(n)
-        total_it = 0
-        while lam < 1.0 and step > 1e-3:
+        lam, step, last = 0.0, 0.25, None
+        while step > 1e-3:
             trial = min(1.0, lam + step)
-            sub["hr_dot"] = trial * ctx["hr_dot"]
+            sub[name] = value_at(trial)
             try:
                 pk2, tk2, lu, it, edge = self.solve(sub, pk, tk, max_iter=40)
             except ConvergenceError as exc:
@@ -560,46 +576,32 @@ class _Film:
                 continue
             total_it += it
             lam, pk, tk = trial, pk2, tk2
-            step = min(2 * step, 1.0)
             if lam >= 1.0:
-                return pk, tk, lu, total_it, edge
-        try:
-            return self._gap_continuation(ctx)
-        except ConvergenceError as exc:
-            raise ConvergenceError(f"film solve failed, also by continuation in the squeeze rate (reached "
-                                   f"{lam:.3f} of it) and in the gap ({exc}): {last}",
-                                   state=self._state(ctx, p, th)) from None
+                return (pk, tk, lu, total_it, edge), lam, last
+            step = min(2 * step, 1.0)
+        return None, lam, last
 
     def _gap_continuation(self, ctx):
         """Last fallback of :meth:`solve_robust` for a journal deep in its shell: solve with the rigid gap raised
         everywhere by ``lift`` (so that its smallest value is GAP_CONTINUATION_START radial clearances), then lower
-        it back in adaptive steps, each warm-started from the previous one; the last solve is at the true gap.
+        it back by :meth:`_continuation`; the last solve is at the true gap.
         Why: a cold Newton from a full film needs 50-75 of its 80 iterations at 1.2-2 c penetration (measured,
         36x9 engine bearing), so a round-off-level change could push it over the budget."""
         c = self.b.radial_clearance
-        lift = GAP_CONTINUATION_START * c - float(np.min(ctx["hr"]))
+        hr = ctx["hr"]
+        lift = GAP_CONTINUATION_START * c - float(np.min(hr))
         if not lift > 0.0:
             raise ConvergenceError("no gap to continue in (the smallest gap is already large)")
         n = self.n
-        sub = dict(ctx)
-        pk, tk = np.zeros(n), np.ones(n)
-        lam, step, solved, total_it = 0.0, 0.25, False, 0
-        while step > 1e-3:
-            trial = min(1.0, lam + step) if solved else 0.0
-            sub["hr"] = ctx["hr"] + (1.0 - trial) * lift
-            try:
-                pk2, tk2, lu, it, edge = self.solve(sub, pk, tk, max_iter=40)
-            except ConvergenceError:
-                if not solved:
-                    raise ConvergenceError("the lifted start did not converge") from None
-                step *= 0.5
-                continue
-            total_it += it
-            lam, pk, tk, solved = trial, pk2, tk2, True
-            if lam >= 1.0:
-                return pk, tk, lu, total_it, edge
-            step = min(2 * step, 1.0)
-        raise ConvergenceError(f"reached {lam:.3f} of the way down")
+        lifted = dict(ctx, hr=hr + lift)
+        try:
+            pk, tk, _, it, _ = self.solve(lifted, np.zeros(n), np.ones(n), max_iter=40)
+        except ConvergenceError:
+            raise ConvergenceError("the lifted start did not converge") from None
+        done, lam, _ = self._continuation(ctx, "hr", lambda s: hr + (1.0 - s) * lift, pk, tk, it)
+        if done is None:
+            raise ConvergenceError(f"reached {lam:.3f} of the way down")
+        return done
 
     def _state(self, ctx, p, th):
         return {"p": p.copy(), "theta": th.copy(), "hr": ctx["hr"].copy(), "hr_dot": ctx["hr_dot"].copy(),

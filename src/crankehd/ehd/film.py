@@ -104,6 +104,35 @@ def build_pattern(nt, nz, sealed):
 
 
 @njit(cache=True)
+def rigid_gap_state(base_gap, dhr_dq, q, qd):
+    """The rigid gap (m) and its rate (m/s) per cell from the journal state q = (x, y, tilt_x, tilt_y) (m, rad)
+    and its rate qd, ``h = base_gap + dhr_dq q``; returns (h, h_dot, max |h_dot|) in one pass (the evaluate's
+    NumPy version took three: ~20 us of Python per call at 90x24)."""
+    n = base_gap.shape[0]
+    hr = np.empty(n)
+    hr_dot = np.empty(n)
+    rate_max = 0.0
+    for kk in range(n):
+        k = _U(kk)
+        hr[k] = base_gap[k] + dhr_dq[k, 0] * q[0] + dhr_dq[k, 1] * q[1] + dhr_dq[k, 2] * q[2] + dhr_dq[k, 3] * q[3]
+        r = dhr_dq[k, 0] * qd[0] + dhr_dq[k, 1] * qd[1] + dhr_dq[k, 2] * qd[2] + dhr_dq[k, 3] * qd[3]
+        hr_dot[k] = r
+        rate_max = max(rate_max, abs(r))
+    return hr, hr_dot, rate_max
+
+
+@njit(cache=True)
+def masked_sum(values, mask):
+    """Sum of ``values`` over the cells where ``mask`` is True (the feed cells' mass flow, kg/s)."""
+    total = 0.0
+    for kk in range(values.shape[0]):
+        k = _U(kk)
+        if mask[k]:
+            total += values[k]
+    return total
+
+
+@njit(cache=True)
 def avg_gap(h, sigma):
     """Patir-Cheng average gap h_T = E[max(h + delta, 0)], delta ~ N(0, sigma^2); returns (h_T, dh_T/dh, d2).
 

@@ -276,12 +276,6 @@ class _Film:
         self.n_l = float(getattr(lubricant, "limiting_shear_exponent", 2.0))
 
     # --- gap ---------------------------------------------------------------------------------------------------
-    def rigid_gap(self, q):
-        return self.base_gap + self.dhr_dq @ q
-
-    def rigid_gap_rate(self, qd):
-        return self.dhr_dq @ qd
-
     def max_gap_column(self, hr):
         i = int(np.argmax(hr.reshape(self.nt, self.nz).mean(axis=1)))
         m = np.zeros(self.n, dtype=bool)
@@ -609,12 +603,11 @@ class _Film:
 
     def context(self, q, qd, omega_j, omega_s, inv_dt, rt_old, u_old, cavitation=True, supply_line=False):
         b = self.b
-        hr = self.rigid_gap(q)
-        hr_dot = self.rigid_gap_rate(qd)
+        hr, hr_dot, rate_max = K.rigid_gap_state(self.base_gap, self.dhr_dq, q, qd)
         um = 0.5 * self.radius * (omega_j + omega_s)
         # shear-flow speed (U1 - U2)/2, journal = surface 1; 0 when the surfaces are equally rough (no term at all)
         ud = 0.5 * self.radius * (omega_j - omega_s) if self.sfw != 0.0 else 0.0
-        uref = max(abs(um), self.radius * float(np.max(np.abs(hr_dot))) / b.radial_clearance, 1e-6)
+        uref = max(abs(um), self.radius * rate_max / b.radial_clearance, 1e-6)
         # the convergence test's pressure scale is this state's; the scaling of the unknowns and residuals keeps
         # the last reference speed while it is within a factor SCALE_KEEP: the cavitated columns of the reduced
         # matrix scale with 1/uref, so a new uref at each state would spoil the chord factorisation
@@ -656,7 +649,7 @@ class _Film:
                            b.roughness, b.boundary_friction, ctx["fixed"], b.cavitation_pressure, self.sfw,
                            self.tau_l0, self.gamma_l, self.n_l)
         fixed = ctx["fixed"]
-        supply_mass = float(np.sum(self.R[fixed]))
+        supply_mass = K.masked_sum(self.R, fixed)
         imin = int(o[10])
         tj = o[4] + o[5]
         ts = o[6] + o[7]
@@ -939,10 +932,15 @@ def _copy_friction_tangent(res, keep):
 
 
 def _check_state(name, v):
-    arr = np.asarray(v, dtype=float)
-    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
+    """The two components of a tilt or tilt rate as floats (rad, rad/s); an InputError unless two finite numbers."""
+    try:
+        a, b = v
+        a, b = float(a), float(b)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} = {v!r} must be two finite numbers") from None
+    if not (math.isfinite(a) and math.isfinite(b)):
         raise InputError(f"{name} = {v!r} must be two finite numbers")
-    return arr
+    return a, b
 
 
 class FilmSolver:

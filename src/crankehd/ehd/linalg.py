@@ -238,6 +238,11 @@ class Symbolic:
         lcol = np.diff(Lp)
         ucol_rows = [self.Fi[self.Fp[j]:self.Fd[j]] for j in range(n)]
         self.flops = int(sum(int(lcol[r].sum()) for r in ucol_rows))
+        # the factor's row indices as int32: the solves and the numeric LU stream them every call; in the film
+        # solver's working set (factor + fields + caches, ~2.5 MB at 90x24, more than the 2 MB L2 here) that
+        # halved traffic made the benchmark orbit's evaluate ~5 % faster (1.50 -> 1.43 ms mean, 3 A/B pairs);
+        # alone, with everything in cache, int32 indices had not paid (ehd_linalg2)
+        self.Fi = self.Fi.astype(np.int32)
 
 
 _SYMBOLIC_CACHE: dict = {}

@@ -1183,6 +1183,128 @@ def adjoint_tangent(W, Jhr, indptr, indices, fixed, F, theta, dhr_dq, nvec, area
                 T[a, 4 + b] += ra * d
 
 
+@njit(cache=True)
+def gap_adjoint_tangent(W, p, theta, F, nb, nz, ds, dz, um, inv_dt, rt_old, p_amb, sealed, fixed, dhr_dq, nvec, r0,
+                        V, T, ud=0.0):
+    """:func:`adjoint_tangent` without the matrix Jhr = dR/dh_rigid: the same T (4, 8) from the adjoint W (n, 4),
+    with ``Jhr^T Wz`` (Wz = W with the feed rows zeroed) accumulated face by face from the face fluxes' gap
+    derivatives of :func:`assemble` (its D_HR mode: the same terms and upwinding): a face flux f of cells k -> q
+    enters R[k] and -R[q], so its derivatives df/dh_k, df/dh_q add ``(Wz[k] - Wz[q]) df/dh_k`` to row k of
+    ``Jhr^T Wz`` and ``(Wz[k] - Wz[q]) df/dh_q`` to row q. Saves assembling (and zeroing) Jhr and reading it back
+    (measured at 90x24: 70 us for assemble + adjoint_tangent). V (n, 12) is work space (overwritten)."""
+    n = W.shape[0]
+    area = ds * dz
+    cfc = dz / ds
+    cfa = ds / dz
+    inv_r0 = 1.0 / r0
+    for rr_ in range(n):
+        r = _U(rr_)
+        for a in range(4):
+            V[r, a] = 0.0
+    # row k of Jhr^T Wz is summed in registers: its own faces' and the accumulation's terms, the north face of
+    # the cell below carried over (c0..c3); only the east neighbour's share goes through V
+    c0 = c1 = c2 = c3 = 0.0
+    for kk_ in range(n):
+        k = _U(kk_)
+        j = kk_ % nz
+        if j == 0:
+            c0 = c1 = c2 = c3 = 0.0
+        wk = not fixed[k]
+        w0 = W[k, 0] if wk else 0.0
+        w1 = W[k, 1] if wk else 0.0
+        w2 = W[k, 2] if wk else 0.0
+        w3 = W[k, 3] if wk else 0.0
+        dgP = F[D_HR + 1, k]
+        # ---- east face (k -> q) ----
+        q = _U(nb[k, 2])
+        wq = not fixed[q]
+        dpq = p[q] - p[k]
+        dfP = -0.5 * dgP * dpq * cfc
+        dfQ = -0.5 * F[D_HR + 1, q] * dpq * cfc
+        hf = 0.5 * (F[F_HT, k] + F[F_HT, q])
+        if ud != 0.0:
+            sf = 0.5 * (F[F_SF, k] + F[F_SF, q])
+            up = k if um * hf + ud * sf >= 0.0 else q
+        else:
+            sf = 0.0
+            up = k if um >= 0.0 else q
+        rt = F[F_RHO, up] * theta[up]
+        dfP += um * dz * 0.5 * F[D_HR, k] * rt
+        dfQ += um * dz * 0.5 * F[D_HR, q] * rt
+        drt = um * dz * hf * F[D_HR + 2, up] * theta[up]
+        if ud != 0.0:
+            dfP += ud * dz * 0.5 * F[F_SF_DHR, k] * rt
+            dfQ += ud * dz * 0.5 * F[F_SF_DHR, q] * rt
+            drt += ud * dz * sf * F[D_HR + 2, up] * theta[up]
+        if up == k:
+            dfP += drt
+        else:
+            dfQ += drt
+        d0 = w0 - (W[q, 0] if wq else 0.0)
+        d1 = w1 - (W[q, 1] if wq else 0.0)
+        d2 = w2 - (W[q, 2] if wq else 0.0)
+        d3 = w3 - (W[q, 3] if wq else 0.0)
+        V[q, 0] += dfQ * d0
+        V[q, 1] += dfQ * d1
+        V[q, 2] += dfQ * d2
+        V[q, 3] += dfQ * d3
+        a0 = V[k, 0] + c0 + dfP * d0
+        a1 = V[k, 1] + c1 + dfP * d1
+        a2 = V[k, 2] + c2 + dfP * d2
+        a3 = V[k, 3] + c3 + dfP * d3
+        dkk = 0.0     # the diagonal entry's own terms (edges, accumulation)
+        if not sealed:
+            # ---- north face (k -> k+1) ----
+            if j < nz - 1:
+                q = k + _U(1)
+                wq = not fixed[q]
+                dpq = p[q] - p[k]
+                dfP = -0.5 * dgP * dpq * cfa
+                dfQ = -0.5 * F[D_HR + 1, q] * dpq * cfa
+                d0 = w0 - (W[q, 0] if wq else 0.0)
+                d1 = w1 - (W[q, 1] if wq else 0.0)
+                d2 = w2 - (W[q, 2] if wq else 0.0)
+                d3 = w3 - (W[q, 3] if wq else 0.0)
+                a0 += dfP * d0
+                a1 += dfP * d1
+                a2 += dfP * d2
+                a3 += dfP * d3
+                c0, c1, c2, c3 = dfQ * d0, dfQ * d1, dfQ * d2, dfQ * d3
+            # ---- edges at ambient pressure (half-cell distance) ----
+            if j == 0 or j == nz - 1:
+                nfaces = 2.0 if nz == 1 else 1.0
+                dkk += nfaces * dgP * (p[k] - p_amb) * 2.0 * cfa
+        th = theta[k]
+        rtk = F[F_RHO, k] * th
+        dkk += area * (F[D_HR + 2, k] * th * F[F_HD, k] + rtk * F[D_HR + 3, k]
+                       + F[D_HR, k] * (rtk - rt_old[k]) * inv_dt + F[F_HT, k] * F[D_HR + 2, k] * th * inv_dt)
+        a0 += dkk * w0
+        a1 += dkk * w1
+        a2 += dkk * w2
+        a3 += dkk * w3
+        # (the cells of the first circumferential line get their west neighbours' share after this: V[k, :4]
+        # stays the sum, and T = [-(Jhr^T Wz)^T / r0 + (diag(dp_b/dh_r) nvec)^T, -(diag(rate) W)^T / r0] dhr_dq
+        # is formed from the columns of V (n, 12) at the end)
+        V[k, 0] = a0
+        V[k, 1] = a1
+        V[k, 2] = a2
+        V[k, 3] = a3
+        rate = 0.0 if fixed[k] else area * F[F_RHO, k] * th * F[F_PHI, k]
+        V[k, 4] = rate * W[k, 0]
+        V[k, 5] = rate * W[k, 1]
+        V[k, 6] = rate * W[k, 2]
+        V[k, 7] = rate * W[k, 3]
+        direct = F[D_HR + 4, k]
+        V[k, 8] = direct * nvec[k, 0]
+        V[k, 9] = direct * nvec[k, 1]
+        V[k, 10] = direct * nvec[k, 2]
+        V[k, 11] = direct * nvec[k, 3]
+    M = np.dot(V.T, dhr_dq)      # (12, 4)
+    for a in range(4):
+        for b in range(4):
+            T[a, b] = M[8 + a, b] - M[a, b] * inv_r0
+            T[a, 4 + b] = -M[4 + a, b] * inv_r0
+
 
 # --- the tangent's adjoint on a chord factorisation, in compiled code ---------------------------------------------
 @njit(cache=True)

@@ -784,10 +784,8 @@ class _Film:
         F = self.F
         n = self.n
         if self._tangent_work is None:     # (assemble overwrites them: kept between calls)
-            self._tangent_work = (np.zeros_like(self.J), np.zeros_like(self.J), np.zeros(n))
-        Jhr, dummy, Rtmp = self._tangent_work
-        K.assemble(p, th, F, K.D_HR, False, self.nb, self.pos, self.nz, self.ds, self.dz, ctx["um"],
-                   ctx["inv_dt"], ctx["rt_old"], b.ambient_pressure, self.sealed, Rtmp, Jhr, dummy, ctx["ud"])
+            self._tangent_work = (np.zeros_like(self.J), np.zeros_like(self.J), np.zeros(n), np.empty((n, 12)))
+        Jhr, dummy, Rtmp, Vwork = self._tangent_work
         area = self.ds * self.dz
         fixed = ctx["fixed"]
         if self.Cd is None:
@@ -799,11 +797,21 @@ class _Film:
                               parts[1], G[:, 4])
             W = self._adjoint(ctx, lu, G)
             T = np.empty((4, 8))
-            W4 = np.ascontiguousarray(W[:, :4]) if friction else W
-            K.adjoint_tangent(W4, Jhr, self.indptr, self.indices, fixed, F, th, self.dhr_dq, self.nvec, area,
-                              ctx["r0"], T)
-            extra = self._friction_tangent(ctx, p, th, W, Jhr, parts) if friction else None
+            if friction:    # the friction row needs the gap Jacobian Jhr itself
+                K.assemble(p, th, F, K.D_HR, False, self.nb, self.pos, self.nz, self.ds, self.dz, ctx["um"],
+                           ctx["inv_dt"], ctx["rt_old"], b.ambient_pressure, self.sealed, Rtmp, Jhr, dummy,
+                           ctx["ud"])
+                K.adjoint_tangent(np.ascontiguousarray(W[:, :4]), Jhr, self.indptr, self.indices, fixed, F, th,
+                                  self.dhr_dq, self.nvec, area, ctx["r0"], T)
+                extra = self._friction_tangent(ctx, p, th, W, Jhr, parts)
+            else:           # the same T without assembling Jhr
+                K.gap_adjoint_tangent(np.ascontiguousarray(W), p, th, F, self.nb, self.nz, self.ds, self.dz, ctx["um"], ctx["inv_dt"],
+                                      ctx["rt_old"], b.ambient_pressure, self.sealed, fixed, self.dhr_dq,
+                                      self.nvec, ctx["r0"], Vwork, T, ctx["ud"])
+                extra = None
             return T[:, :4].copy(), T[:, 4:].copy(), extra
+        K.assemble(p, th, F, K.D_HR, False, self.nb, self.pos, self.nz, self.ds, self.dz, ctx["um"],
+                   ctx["inv_dt"], ctx["rt_old"], b.ambient_pressure, self.sealed, Rtmp, Jhr, dummy, ctx["ud"])
         Mhr = sp.csc_matrix((Jhr, self.indices, self.indptr), shape=(n, n))
         dR = np.empty((n, 8))
         dR[:, :4] = Mhr @ self.dhr_dq

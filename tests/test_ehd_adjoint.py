@@ -1,0 +1,74 @@
+"""The tangent's adjoint kernels (issue 3, Speed): film.gap_adjoint_tangent, which forms the tangent T = -W^T dR/dq
+/ r0 + direct terms from the face fluxes' gap derivatives without assembling the gap Jacobian Jhr, gives the T
+of the assembled path (film.assemble in its D_HR mode, then film.adjoint_tangent) to round-off.
+
+Reference: the assembled Jacobian path (itself checked against finite differences of the forces by the tangent
+tests of tests/test_ehd_solver.py and tests/test_ehd_friction_tangent.py); the states cover what changes the
+kernel's branches: squeeze (dt > 0) with a cavitated zone, unequal roughness with the shell turning (shear flow,
+ud != 0, asperity contact, lining), and the sealed (long-bearing) pattern without axial faces and edges.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from crankehd.ehd import Bearing, FilmSolver, Groove, Lubricant
+from crankehd.ehd import film as K
+from crankehd.ehd import solver as S
+from crankehd.ehd.contact import composite_modulus, greenwood_tripp_K
+
+D, L, C = 0.080, 0.030, 42.5e-6
+OMEGA = 1600 * 2 * math.pi / 60
+
+
+def _state(kind):
+    """A film linearised at a solved state: (film, ctx, p, theta)."""
+    b = Bearing(diameter=D, width=L, radial_clearance=C, grid=(60, 12), grooves=(Groove(270, 90, 0.004),),
+                supply_pressure=0.5e6)
+    omega_s = 0.0
+    if kind == "rough_shear_flow":
+        b = Bearing(diameter=D, width=L, radial_clearance=C, grid=(60, 12), grooves=(Groove(270.0, 90.0, 0.004),),
+                    supply_pressure=0.5e6, journal_roughness=1.5e-6, shell_roughness=0.3e-6,
+                    asperity_k=float(greenwood_tripp_K(0.04, 1e-3)[0]),
+                    composite_modulus=float(composite_modulus(210e9, 0.3, 70e9, 0.33)),
+                    lining_thickness=0.5e-3, lining_modulus=70e9, lining_poisson=0.33)
+        omega_s = -30.0
+    lub = Lubricant(viscosity=9.6e-3, density=850.0)
+    s = FilmSolver(b, lub)
+    q, qd = np.array([5e-6, -36e-6, 0.0, 0.0]), np.array([0.004, -0.01, 0.0, 0.0])
+    s.evaluate(q[0], q[1], 0.0, 0.0, OMEGA, omega_shell=omega_s)
+    s.commit()
+    s.evaluate(q[0], q[1], qd[0], qd[1], OMEGA, dt=1e-4, omega_shell=omega_s)
+    film = s._film
+    p, th, rt_old, u_old = s._p.copy(), s._th.copy(), s._rt_old, s._u_old
+    if kind == "sealed":    # its own grid (one axial cell): a pressure and fill field of the same kind
+        film = S._Film(b, lub, sealed=True)
+        rng = np.random.default_rng(2)
+        p = np.maximum(2e6 * np.sin(np.linspace(0.0, 2 * np.pi, film.n)), 0.0)
+        th = np.where(p > 0.0, 1.0, rng.uniform(0.3, 1.0, film.n))
+        rt_old, u_old = 850.0 * rng.uniform(0.3, 1.0, film.n), np.zeros(film.n)
+    ctx = film.context(q, qd, OMEGA, omega_s, 1e4, rt_old, u_old)
+    film._linearise(ctx, p, th)
+    return film, ctx, p, th
+
+
+@pytest.mark.parametrize("kind", ["squeeze_cavitated", "rough_shear_flow", "sealed"])
+def test_gap_adjoint_tangent_matches_the_assembled_gap_jacobian(kind):
+    film, ctx, p, th = _state(kind)
+    assert (ctx["ud"] != 0.0) == (kind == "rough_shear_flow")
+    rng = np.random.default_rng(11)
+    W = rng.normal(size=(film.n, 4))           # feed rows too: both paths must ignore them
+    Jhr, dummy, R = np.zeros_like(film.J), np.zeros_like(film.J), np.zeros(film.n)
+    K.assemble(p, th, film.F, K.D_HR, False, film.nb, film.pos, film.nz, film.ds, film.dz, ctx["um"],
+               ctx["inv_dt"], ctx["rt_old"], film.b.ambient_pressure, film.sealed, R, Jhr, dummy, ctx["ud"])
+    ref = np.empty((4, 8))
+    K.adjoint_tangent(W, Jhr, film.indptr, film.indices, ctx["fixed"], film.F, th, film.dhr_dq, film.nvec,
+                      film.ds * film.dz, ctx["r0"], ref)
+    T = np.empty((4, 8))
+    K.gap_adjoint_tangent(W, p, th, film.F, film.nb, film.nz, film.ds, film.dz, ctx["um"], ctx["inv_dt"],
+                          ctx["rt_old"], film.b.ambient_pressure, film.sealed, ctx["fixed"], film.dhr_dq, film.nvec,
+                          ctx["r0"], np.full((film.n, 12), np.nan), T, ctx["ud"])
+    # per row (force rows and moment rows have different scales)
+    err = np.abs(T - ref).max(axis=1) / np.abs(ref).max(axis=1)
+    assert err.max() <= 1e-12, err

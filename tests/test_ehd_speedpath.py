@@ -259,6 +259,69 @@ def test_compiled_adjoint_refinement_solves_the_exact_transposed_system():
     assert film._adjoint_compiled(ctx, lu, rng.normal(size=(film.n, 4)), None) is None
 
 
+def test_chord_columns_correct_the_transposed_solve():
+    """film.chord_correction_transposed / chord_solve_transposed (the tangent's adjoint with the chord steps' own
+    low-rank columns: A1^-T = A0^-T (I - V M^-T Z^T), Z = A0^-1 U, Hager 1989, SIAM Review 31) solve the
+    transposed changed matrix to round-off, with some of the changed cells' columns already solved by a chord
+    step (film.low_rank_correct) and the others solved on the way; reference SciPy's sparse direct solve. With the
+    chord steps' cache full, the solver's refinement falls back to the transposed columns and still solves it."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+    from crankehd.ehd import film as K
+    film, ctx = _converged_film()
+    lu = film._factor(ctx)
+    J0, Jt0, ap0, at0 = lu.chord
+    rng = np.random.default_rng(9)
+    free = np.flatnonzero(~ctx["fixed"])
+    chosen = rng.choice(free, 6, replace=False)
+    orig = film.prim.copy(), film.phia.copy(), film.phib.copy()
+    film.prim[chosen] = ~film.prim[chosen]
+    film.phia[chosen] = rng.uniform(0.2, 1.0, 6)
+    film.phib[chosen] = rng.uniform(0.2, 1.0, 6)
+    ap1, at1 = _coefficients(film, ctx)
+    A1 = sp.csc_matrix((_reduced_values(film, ctx, J0, Jt0, ap1, at1), film.indices, film.indptr),
+                       shape=(film.n, film.n))
+    sym = film.lin.sym
+    film._smw_reset(lu)
+    # a chord step corrects three of the cells first (their columns go into the cache)
+    cells, dap, dat = (np.empty(S.SMW_MAX_CELLS, np.int64), np.empty(S.SMW_MAX_CELLS), np.empty(S.SMW_MAX_CELLS))
+    keep = film.prim.copy(), film.phia.copy(), film.phib.copy()
+    rest = chosen[3:]                   # (not changed yet at that step)
+    film.prim[rest], film.phia[rest], film.phib[rest] = orig[0][rest], orig[1][rest], orig[2][rest]
+    k3 = K.changed_columns(film.prim, film.phia, film.phib, ctx["fixed"], True, ctx["p0"], ctx["r0"], ap0, at0,
+                           S.SMW_TOL, cells, dap, dat)
+    y = lu.solve(rng.normal(size=film.n))
+    assert K.low_rank_correct(y, k3, cells, dap, dat, J0, Jt0, film.indptr, film.indices, ctx["fixed"], sym.Fp,
+                              sym.Fi, sym.Fd, lu.F, sym.perm, film.smw_slot, film.smw_cached, film.smw_PT,
+                              film.smw_count, ap0, at0, ctx["p0"] / ctx["r0"], 1.0 / ctx["r0"])
+    cached_before = int(film.smw_count[0])
+    assert k3 == 3 and cached_before == 3
+    film.prim[:], film.phia[:], film.phib[:] = keep
+    minv = np.empty((S.SMW_MAX_CELLS, S.SMW_MAX_CELLS))
+    k = K.chord_correction_transposed(film.prim, film.phia, film.phib, ctx["fixed"], True, ctx["p0"], ctx["r0"],
+                                      ap0, at0, S.SMW_TOL, J0, Jt0, film.indptr, film.indices, sym.Fp, sym.Fi,
+                                      sym.Fd, lu.F, sym.perm, film.smw_slot, film.smw_cached, film.smw_PT,
+                                      film.smw_count, cells, dap, dat, minv)
+    assert k == 6 and set(cells[:k]) == set(chosen) and film.smw_count[0] > cached_before
+    for m in (4, 3):
+        G = rng.normal(size=(film.n, m))
+        X = G.copy()
+        K.chord_solve_transposed(X, k, cells, dap, dat, minv, film.smw_slot, film.smw_PT, sym.Fp, sym.Fi, sym.Fd,
+                                 lu.F, sym.perm)
+        ref = spla.spsolve(A1.T.tocsc(), G)
+        assert np.abs(X - ref).max() <= 1e-10 * np.abs(ref).max()
+    # the solver's refinement against the exact matrix A1, with the chord steps' cache full: the fallback
+    film.A[:] = _reduced_values(film, ctx, J0, Jt0, ap1, at1)
+    G = rng.normal(size=(film.n, 4))
+    ref = spla.spsolve(A1.T.tocsc(), G)
+    W = film._adjoint_compiled(ctx, lu, G, None)
+    assert W is not None and np.abs(W - ref).max() <= 10 * S.REFINE_TOL * np.abs(ref).max()
+    film.smw_slot[film.smw_cached[:film.smw_count[0]]] = -1
+    film.smw_count[0] = film.smw_PT.shape[0]       # full (of other cells)
+    W = film._adjoint_compiled(ctx, lu, G, None)
+    assert W is not None and np.abs(W - ref).max() <= 10 * S.REFINE_TOL * np.abs(ref).max()
+    assert film._q_owner is lu                     # it went through film.transposed_correction
+
 def test_lining_deflection_with_and_without_asperity_load():
     """node_fields solves the lining's deflection h = hr + w (p + p_b(h)) per cell (Winkler compliance w, the
     Greenwood-Tripp asperity pressure p_b); where the fluid-only deflection already leaves a gap beyond the

@@ -1478,3 +1478,178 @@ def adjoint_refine(W, G, start, indptr, indices, A, k, cells, urow, uval, minv, 
                 W[r, c] += res[r, c]
         info[0] += 1.0
     return 1
+
+
+@njit(cache=True)
+def chord_correction_transposed(prim_p, phia, phib, fixed, cavitation, p0, r0, ap0, at0, smw_tol, J0, Jt0, indptr,
+                                indices, Fp, Fi, Fd, Fv, perm, slot, cached, PT, count, cells, dap, dat, minv):
+    """Set up the low-rank correction of transposed solves with the chord factorisation LU0 of A0 from the chord
+    steps' own columns (those of :func:`low_rank_correct`): with A1 = A0 + U V^T (V the unit vectors of the k
+    changed cells, U their column changes, Z = A0^-1 U, M = I + V^T Z), ``A1^-1 = (I - Z M^-1 V^T) A0^-1`` (Hager
+    1989, SIAM Review 31), so ``A1^-T = A0^-T (I - V M^-T Z^T)``: the right-hand side is corrected in the k rows
+    of the changed cells before one plain transposed solve. Z's columns ``dap_j P_j + dat_j T_j`` come from the
+    chord steps' cache (PT, slot, cached, ``count[0]``, owned by the same factorisation; measured on the benchmark
+    orbit: every changed cell of the converged state was in it), missing cells are solved and added as there.
+    Fills cells, dap, dat (k,) and minv (k, k) = M^-1. Returns k (0: nothing changed); -1 when more than
+    ``cells`` holds changed or ``|det M| < 1e-12`` (the caller factorises); -2 when the cache cannot hold the
+    missing cells (the caller corrects otherwise)."""
+    n = prim_p.shape[0]
+    k = changed_columns(prim_p, phia, phib, fixed, cavitation, p0, r0, ap0, at0, smw_tol, cells, dap, dat)
+    if k <= 0:
+        return k
+    new = 0
+    for j in range(k):
+        if slot[cells[j]] < 0:
+            new += 1
+    if count[0] + new > PT.shape[0]:
+        return -2
+    sp = p0 / r0
+    st = 1.0 / r0
+    if new > 0:     # as low_rank_correct: one solve per cell gives P_c and T_c (ap0 P_c + at0 T_c = e_c)
+        B = np.zeros((n, new))
+        m = 0
+        for j in range(k):
+            c = cells[j]
+            if slot[c] >= 0:
+                continue
+            solve_t = abs(ap0[c]) * st >= abs(at0[c]) * sp
+            for e in range(indptr[c], indptr[c + 1]):
+                r = indices[e]
+                if not fixed[r]:
+                    B[r, m] = Jt0[e] if solve_t else J0[e]
+            m += 1
+        _lu_solve_columns(Fp, Fi, Fd, Fv, perm, B)
+        m = 0
+        for j in range(k):
+            c = cells[j]
+            if slot[c] >= 0:
+                continue
+            sl = count[0]
+            slot[c] = sl
+            cached[sl] = c
+            if abs(ap0[c]) * st >= abs(at0[c]) * sp:
+                inv = 1.0 / ap0[c]
+                for rr_ in range(n):
+                    r = _U(rr_)
+                    t = B[r, m]
+                    PT[sl, 1, r] = t
+                    PT[sl, 0, r] = ((1.0 if r == c else 0.0) - at0[c] * t) * inv
+            else:
+                inv = 1.0 / at0[c]
+                for rr_ in range(n):
+                    r = _U(rr_)
+                    q = B[r, m]
+                    PT[sl, 0, r] = q
+                    PT[sl, 1, r] = ((1.0 if r == c else 0.0) - ap0[c] * q) * inv
+            count[0] += 1
+            m += 1
+    # M = I + V^T Z and its inverse by Gauss-Jordan with partial pivoting; the determinant from its pivots
+    M = np.empty((k, k))
+    for i in range(k):
+        ci = cells[i]
+        for j in range(k):
+            sl = slot[cells[j]]
+            M[i, j] = dap[j] * PT[sl, 0, ci] + dat[j] * PT[sl, 1, ci]
+            minv[i, j] = 1.0 if i == j else 0.0
+        M[i, i] += 1.0
+    det = 1.0
+    for j in range(k):
+        piv = j
+        for i in range(j + 1, k):
+            if abs(M[i, j]) > abs(M[piv, j]):
+                piv = i
+        d = M[piv, j]
+        if not (abs(d) > 0.0 and np.isfinite(d)):
+            return -1
+        if piv != j:
+            det = -det
+            for c in range(k):
+                M[j, c], M[piv, c] = M[piv, c], M[j, c]
+                minv[j, c], minv[piv, c] = minv[piv, c], minv[j, c]
+        det *= d
+        inv = 1.0 / d
+        for c in range(k):
+            M[j, c] *= inv
+            minv[j, c] *= inv
+        for i in range(k):
+            if i != j:
+                f = M[i, j]
+                if f != 0.0:
+                    for c in range(k):
+                        M[i, c] -= f * M[j, c]
+                        minv[i, c] -= f * minv[j, c]
+    if not (abs(det) >= 1e-12 and np.isfinite(det)):
+        return -1
+    return k
+
+
+@njit(cache=True)
+def chord_solve_transposed(X, k, cells, dap, dat, minv, slot, PT, Fp, Fi, Fd, Fv, perm):
+    """X (n, m) := A1^-T X in place with the chord LU of A0 and the correction set up by
+    :func:`chord_correction_transposed`: ``X - V M^-T Z^T X`` (k rows change), then the plain transposed solve."""
+    n, m = X.shape
+    if k > 0:
+        Y = np.zeros((k, m))            # Z^T X
+        for j in range(k):
+            sl = _U(slot[cells[j]])
+            a = dap[j]
+            b = dat[j]
+            if m == 4:      # the tangent's adjoint: the sums in registers (a sum in Y[j, c] is a chain through memory)
+                s0 = s1 = s2 = s3 = 0.0
+                for rr_ in range(n):
+                    r = _U(rr_)
+                    z = a * PT[sl, 0, r] + b * PT[sl, 1, r]
+                    s0 += z * X[r, 0]
+                    s1 += z * X[r, 1]
+                    s2 += z * X[r, 2]
+                    s3 += z * X[r, 3]
+                Y[j, 0], Y[j, 1], Y[j, 2], Y[j, 3] = s0, s1, s2, s3
+                continue
+            for rr_ in range(n):
+                r = _U(rr_)
+                z = a * PT[sl, 0, r] + b * PT[sl, 1, r]
+                for c in range(m):
+                    Y[j, c] += z * X[r, c]
+        for i in range(k):              # X[cells] -= M^-T Y
+            ci = cells[i]
+            for c in range(m):
+                s = 0.0
+                for j in range(k):
+                    s += minv[j, i] * Y[j, c]
+                X[ci, c] -= s
+    _lu_solve_columns_transposed(Fp, Fi, Fd, Fv, perm, X)
+
+
+@njit(cache=True)
+def chord_adjoint_refine(W, G, start, indptr, indices, A, k, cells, dap, dat, minv, slot, PT, Fp, Fi, Fd, Fv, perm,
+                         refine_tol, refine_rate, max_sweeps, predicted, info):
+    """:func:`adjoint_refine` with the correction of :func:`chord_correction_transposed`
+    (:func:`chord_solve_transposed`): the same sweeps, stopping and give-up rules."""
+    n, m = G.shape
+    info[0] = 0.0
+    if not start:
+        for rr_ in range(n):
+            r = _U(rr_)
+            for c in range(m):
+                W[r, c] = G[r, c]
+        chord_solve_transposed(W, k, cells, dap, dat, minv, slot, PT, Fp, Fi, Fd, Fv, perm)
+    res = np.empty((n, m))
+    last = np.inf
+    for sweep in range(max_sweeps):
+        rel = transposed_residual(indptr, indices, A, W, G, res)
+        if rel <= refine_tol:
+            return 0
+        if not rel <= refine_rate * last:       # not contracting (or not finite)
+            return 1
+        if sweep > 0:
+            rate = rel / last
+            if rate > 0.0 and math.log(refine_tol / rel) / math.log(rate) > predicted:
+                return 1
+        last = rel
+        chord_solve_transposed(res, k, cells, dap, dat, minv, slot, PT, Fp, Fi, Fd, Fv, perm)
+        for rr_ in range(n):
+            r = _U(rr_)
+            for c in range(m):
+                W[r, c] += res[r, c]
+        info[0] += 1.0
+    return 1

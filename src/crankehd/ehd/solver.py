@@ -732,18 +732,41 @@ class _Film:
         return W
 
     def _adjoint_compiled(self, ctx, lu, G, prev):
-        """The refinement of :meth:`_adjoint` with the low-rank corrected chord LU in one compiled call
-        (:func:`film.adjoint_refine`); None when it gives up."""
-        k = self._transposed_correction(ctx, lu)
-        if k < 0:
-            return None
+        """The refinement of :meth:`_adjoint` with the low-rank corrected chord LU in one compiled call; None when
+        it gives up. The correction uses the chord steps' own columns A0^-1 [J0, Jt0][:, c] of the changed cells
+        (:func:`film.chord_correction_transposed`; measured on the benchmark orbit: all of them were already solved
+        by the Newton's chord steps, where the transposed columns A0^-T e_c of :func:`film.transposed_correction`
+        cost 180 us per evaluate at the first trial after a commit, 20-30 us at the later ones); that one when the
+        chord steps' cache is full (:func:`film.adjoint_refine`)."""
         start = prev is not None and prev.shape == G.shape
         W = prev.copy() if start else np.empty_like(G)
         sym = self.lin.sym
         info = self._refine_info
-        status = K.adjoint_refine(W, G, start, self.indptr, self.indices, self.A, k, self.q_cells, self.q_urow,
-                                  self.q_uval, self.q_minv, self.q_slot, self.q_T, sym.Fp, sym.Fi, sym.Fd, lu.F,
-                                  sym.perm, REFINE_TOL, REFINE_RATE, REFINE_SWEEPS, REFINE_PREDICTED, info)
+        J0, Jt0, ap0, at0 = lu.chord
+        self._smw_reset(lu)
+        if getattr(self, "_chord_dapdat", None) is None:
+            self._chord_dapdat = (np.empty(SMW_MAX_CELLS), np.empty(SMW_MAX_CELLS))
+        dap, dat = self._chord_dapdat
+        k = K.chord_correction_transposed(self.prim, self.phia, self.phib, ctx["fixed"], ctx["cavitation"],
+                                          ctx["p0"], ctx["r0"], ap0, at0, SMW_TOL, J0, Jt0, self.indptr,
+                                          self.indices, sym.Fp, sym.Fi, sym.Fd, lu.F, sym.perm, self.smw_slot,
+                                          self.smw_cached, self.smw_PT, self.smw_count, self.q_cells, dap, dat,
+                                          self.q_minv)
+        if k == -1:
+            return None
+        if k >= 0:
+            status = K.chord_adjoint_refine(W, G, start, self.indptr, self.indices, self.A, k, self.q_cells, dap,
+                                            dat, self.q_minv, self.smw_slot, self.smw_PT, sym.Fp, sym.Fi, sym.Fd,
+                                            lu.F, sym.perm, REFINE_TOL, REFINE_RATE, REFINE_SWEEPS,
+                                            REFINE_PREDICTED, info)
+        else:
+            k = self._transposed_correction(ctx, lu)
+            if k < 0:
+                return None
+            status = K.adjoint_refine(W, G, start, self.indptr, self.indices, self.A, k, self.q_cells,
+                                      self.q_urow, self.q_uval, self.q_minv, self.q_slot, self.q_T, sym.Fp, sym.Fi,
+                                      sym.Fd, lu.F, sym.perm, REFINE_TOL, REFINE_RATE, REFINE_SWEEPS,
+                                      REFINE_PREDICTED, info)
         self.n_refine += int(info[0])
         return W if status == 0 else None
 

@@ -725,18 +725,41 @@ class _Film:
         return W
 
     def _adjoint_compiled(self, ctx, lu, G, prev):
-        """The refinement of :meth:`_adjoint` with the low-rank corrected chord LU in one compiled call
-        (:func:`film.adjoint_refine`); None when it gives up."""
-        k = self._transposed_correction(ctx, lu)
-        if k < 0:
-            return None
+        """The refinement of :meth:`_adjoint` with the low-rank corrected chord LU in one compiled call; None when
+        it gives up. The correction uses the chord steps' own columns A0^-1 [J0, Jt0][:, c] of the changed cells
+        (:func:`film.chord_correction_transposed`; measured on the benchmark orbit: all of them were already solved
+        by the Newton's chord steps, where the transposed columns A0^-T e_c of :func:`film.transposed_correction`
+        cost 180 us per evaluate at the first trial after a commit, 20-30 us at the later ones); that one when the
+        chord steps' cache is full (:func:`film.adjoint_refine`)."""
         start = prev is not None and prev.shape == G.shape
         W = prev.copy() if start else np.empty_like(G)
         sym = self.lin.sym
         info = self._refine_info
-        status = K.adjoint_refine(W, G, start, self.indptr, self.indices, self.A, k, self.q_cells, self.q_urow,
-                                  self.q_uval, self.q_minv, self.q_slot, self.q_T, sym.Fp, sym.Fi, sym.Fd, lu.F,
-                                  sym.perm, REFINE_TOL, REFINE_RATE, REFINE_SWEEPS, REFINE_PREDICTED, info)
+        J0, Jt0, ap0, at0 = lu.chord
+        self._smw_reset(lu)
+        if getattr(self, "_chord_dapdat", None) is None:
+            self._chord_dapdat = (np.empty(SMW_MAX_CELLS), np.empty(SMW_MAX_CELLS))
+        dap, dat = self._chord_dapdat
+        k = K.chord_correction_transposed(self.prim, self.phia, self.phib, ctx["fixed"], ctx["cavitation"],
+                                          ctx["p0"], ctx["r0"], ap0, at0, SMW_TOL, J0, Jt0, self.indptr,
+                                          self.indices, sym.Fp, sym.Fi, sym.Fd, lu.F, sym.perm, self.smw_slot,
+                                          self.smw_cached, self.smw_PT, self.smw_count, self.q_cells, dap, dat,
+                                          self.q_minv)
+        if k == -1:
+            return None
+        if k >= 0:
+            status = K.chord_adjoint_refine(W, G, start, self.indptr, self.indices, self.A, k, self.q_cells, dap,
+                                            dat, self.q_minv, self.smw_slot, self.smw_PT, sym.Fp, sym.Fi, sym.Fd,
+                                            lu.F, sym.perm, REFINE_TOL, REFINE_RATE, REFINE_SWEEPS,
+                                            REFINE_PREDICTED, info)
+        else:
+            k = self._transposed_correction(ctx, lu)
+            if k < 0:
+                return None
+            status = K.adjoint_refine(W, G, start, self.indptr, self.indices, self.A, k, self.q_cells,
+                                      self.q_urow, self.q_uval, self.q_minv, self.q_slot, self.q_T, sym.Fp, sym.Fi,
+                                      sym.Fd, lu.F, sym.perm, REFINE_TOL, REFINE_RATE, REFINE_SWEEPS,
+                                      REFINE_PREDICTED, info)
         self.n_refine += int(info[0])
         return W if status == 0 else None
 
@@ -777,10 +800,8 @@ class _Film:
         F = self.F
         n = self.n
         if self._tangent_work is None:     # (assemble overwrites them: kept between calls)
-            self._tangent_work = (np.zeros_like(self.J), np.zeros_like(self.J), np.zeros(n))
-        Jhr, dummy, Rtmp = self._tangent_work
-        K.assemble(p, th, F, K.D_HR, False, self.nb, self.pos, self.nz, self.ds, self.dz, ctx["um"],
-                   ctx["inv_dt"], ctx["rt_old"], b.ambient_pressure, self.sealed, Rtmp, Jhr, dummy, ctx["ud"])
+            self._tangent_work = (np.zeros_like(self.J), np.zeros_like(self.J), np.zeros(n), np.empty((n, 12)))
+        Jhr, dummy, Rtmp, Vwork = self._tangent_work
         area = self.ds * self.dz
         fixed = ctx["fixed"]
         if self.Cd is None:
@@ -792,11 +813,21 @@ class _Film:
                               parts[1], G[:, 4])
             W = self._adjoint(ctx, lu, G)
             T = np.empty((4, 8))
-            W4 = np.ascontiguousarray(W[:, :4]) if friction else W
-            K.adjoint_tangent(W4, Jhr, self.indptr, self.indices, fixed, F, th, self.dhr_dq, self.nvec, area,
-                              ctx["r0"], T)
-            extra = self._friction_tangent(ctx, p, th, W, Jhr, parts) if friction else None
+            if friction:    # the friction row needs the gap Jacobian Jhr itself
+                K.assemble(p, th, F, K.D_HR, False, self.nb, self.pos, self.nz, self.ds, self.dz, ctx["um"],
+                           ctx["inv_dt"], ctx["rt_old"], b.ambient_pressure, self.sealed, Rtmp, Jhr, dummy,
+                           ctx["ud"])
+                K.adjoint_tangent(np.ascontiguousarray(W[:, :4]), Jhr, self.indptr, self.indices, fixed, F, th,
+                                  self.dhr_dq, self.nvec, area, ctx["r0"], T)
+                extra = self._friction_tangent(ctx, p, th, W, Jhr, parts)
+            else:           # the same T without assembling Jhr
+                K.gap_adjoint_tangent(np.ascontiguousarray(W), p, th, F, self.nb, self.nz, self.ds, self.dz, ctx["um"], ctx["inv_dt"],
+                                      ctx["rt_old"], b.ambient_pressure, self.sealed, fixed, self.dhr_dq,
+                                      self.nvec, ctx["r0"], Vwork, T, ctx["ud"])
+                extra = None
             return T[:, :4].copy(), T[:, 4:].copy(), extra
+        K.assemble(p, th, F, K.D_HR, False, self.nb, self.pos, self.nz, self.ds, self.dz, ctx["um"],
+                   ctx["inv_dt"], ctx["rt_old"], b.ambient_pressure, self.sealed, Rtmp, Jhr, dummy, ctx["ud"])
         Mhr = sp.csc_matrix((Jhr, self.indices, self.indptr), shape=(n, n))
         dR = np.empty((n, 8))
         dR[:, :4] = Mhr @ self.dhr_dq

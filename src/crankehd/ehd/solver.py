@@ -97,6 +97,27 @@ SMW_MAX_CELLS = 12
 #: evaluations and more factorisations (0.344 against 0.334 per evaluate): mean 2.30-2.85 ms with it, 2.11-2.61
 #: without (5 of 5 alternating pairs); on the benchmark orbit 255 against 242 factorisations with the tangent.
 EXTRAPOLATE_FIRST_TRIAL = False
+#: chord steps may solve with the factorised matrix scaled by rows, ``D A0``, D the ratio of the reduced
+#: matrix's diagonal at the evaluate's first state to the factorised one (:func:`film.chord_row_scale`; costs the
+#: full node fields + assemble instead of the lean ones + residual once per evaluate, ~30 us at 90x24). Off: it
+#: did not pay on the engine's states. Measured (CPU time, alternating with main 6696ca2, load 1-2): on the
+#: benchmark orbit with the tangent, Newton iterations per evaluate 4.97 -> 3.65 (trial 1), 4.57 -> 3.48 (trial
+#: 2), 7.46 -> 6.66 (trial 0), median CPU trial 1 1.21 -> 1.16 ms, trial 2 1.07 -> 1.06, trial 0 2.03 -> 2.08;
+#: without the tangent 6.28 -> 4.78 iterations in trial 1 but no faster (0.67-0.69 ms both); on the coupled
+#: replay (6195 calls) 5.64 -> 5.30 iterations without the tangent, 7.73 -> 7.35 with it, CPU mean 1.59-1.60 ms
+#: both ways, median 1.23 -> 1.25-1.26 ms (the diagonal ratio is no row scale of the Roelands/lined Jacobian)
+CHORD_ROW_SCALE = False
+#: ... with it the Newton's chord contraction is the scaled one; the tangent's adjoint refines on the plain
+#: factorisation, so the contraction handed to its refresh rule (REFRESH_CONTRACTION) is at least
+#: CHORD_DEVIATION_FACTOR times the rms deviation of D from 1 (measured on the orbit with the scaling: factor 0
+#: left 3.16 refinement sweeps per evaluate in trial 1, against 3.08 without the scaling; factor 3: 2.77)
+CHORD_DEVIATION_FACTOR = 3.0
+#: Anderson acceleration (type II, Walker & Ni 2011, SIAM J. Numer. Anal. 49:1715) of the chord steps of the
+#: compiled Newton loop: depth (secant pairs kept, 1-3; 0 = off). The history belongs to one factorisation and
+#: one call and is dropped at every projected step. Off: it did not pay (measured on the benchmark orbit without
+#: the tangent: depth 1-3 cut the mean iterations of trial 1 from 6.28 to 5.4-5.55 but not the median 5, and each
+#: accelerated step cost 15-25 us of its ~90 us; on top of CHORD_ROW_SCALE 4.78 -> 4.57)
+ANDERSON_DEPTH = 0
 #: sparse LU of the reduced matrix: "numba" (fixed-pattern static-pivot LU of :mod:`crankehd.ehd.linalg`, SuperLU
 #: fallback on a bad pivot) or "superlu" (SciPy's SuperLU, ordering and symbolic analysis at every factorisation)
 LINEAR_SOLVERS = ("numba", "superlu")
@@ -381,12 +402,15 @@ class _Film:
         in place); Python only factorises. Returns (True, solve's result) or (False, the state to continue from
         in the line-search phase, or after a SuperLU fallback factorisation)."""
         b = self.b
-        info = np.zeros(6)
+        info = np.zeros(8)     # 6, 7: projected steps and Anderson updates of the solve (film.full_step_newton)
         info[1] = CHORD_START / CHORD_RATE
         if self._work_y is None:
             self._work_y = np.empty(self.n)
         empty = np.empty(0)
         sym = self.lin.sym
+        depth = max(int(ANDERSON_DEPTH), 0)
+        aa_DX = np.empty((depth, 2 * self.n))   # the Anderson acceleration's secant pairs (work arrays)
+        aa_DF = np.empty((depth, 2 * self.n))
         it, reuse, linearised = 1, lu is not None, False
         while True:
             if lu is not None:
@@ -405,7 +429,8 @@ class _Film:
                 b.cavitation_pressure, ctx["p0"], ctx["r0"], ctx["cavitation"], self.A, self.rhs, self.prim,
                 self.phi, self.phia, self.phib, ctx.get("use_min", False), self.E, self.dp, self.dth, info,
                 ctx.get("need_jac", True) or self.Cd is not None, self.sfw, ctx["ud"], ERROR_TOL, ap0, at0,
-                SMW_TOL, self.smw_slot, self.smw_cached, self.smw_PT, self.smw_count)
+                SMW_TOL, self.smw_slot, self.smw_cached, self.smw_PT, self.smw_count, aa_DX, aa_DF,
+                CHORD_ROW_SCALE, CHORD_DEVIATION_FACTOR)
             linearised = True
             it = int(info[0])
             if status == 0:

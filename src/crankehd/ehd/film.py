@@ -945,8 +945,9 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
     arrays (on convergence with ``need_jac`` False only the fields F and the residual R): 0 converged (the step just applied was <= tol), 1 a factorisation of A is needed, 2 non-finite
     step or merit, 3 iteration ``it_max`` passed (the line-search phase follows), 4 a non-positive smooth gap.
     ``info`` (out): iteration, last step size, edge flow, merit, 1.0 if the last step was a chord one, the
-    contraction of that last chord step (its size over the one before; 0 after a fresh factorisation); if info
-    has 8 entries, 6 and 7 count (add) the projected steps and the Anderson updates. p, th are updated in place.
+    contraction of that last chord step (its size over the one before; 0 after a fresh factorisation); with the
+    Anderson acceleration on and info of 8 entries, 6 and 7 count (add) the projected steps and the Anderson
+    updates. p, th are updated in place.
     """
     n = p.shape[0]
     work = np.empty(n)

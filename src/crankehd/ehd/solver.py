@@ -114,9 +114,13 @@ CHORD_ROW_SCALE = False
 CHORD_DEVIATION_FACTOR = 3.0
 #: Anderson acceleration (type II, Walker & Ni 2011, SIAM J. Numer. Anal. 49:1715) of the chord steps of the
 #: compiled Newton loop: depth (secant pairs kept, 1-3; 0 = off). The history belongs to one factorisation and
-#: one call and is dropped at every projected step. Off: it did not pay (measured on the benchmark orbit without
-#: the tangent: depth 1-3 cut the mean iterations of trial 1 from 6.28 to 5.4-5.55 but not the median 5, and each
-#: accelerated step cost 15-25 us of its ~90 us; on top of CHORD_ROW_SCALE 4.78 -> 4.57)
+#: one call and is dropped at every projected step. Off: it did not pay. Measured (CPU time, load 1-1.4): on the
+#: benchmark orbit depth 2 took 5.29 Newton iterations per evaluate with the tangent (5.67 without it), median
+#: 1.39 ms against 1.31 (trial 1 1.26 against 1.20 ms), without the tangent 6.05 iterations (6.68), 0.86 ms
+#: against 0.82; depth 1-3 cut the mean iterations of trial 1 (no tangent) from 6.28 to 5.4-5.55 but not the
+#: median 5: the accelerated steps contract at 1e-2 - 5e-2 like the plain ones (the error is not in a few modes),
+#: and each costs 15-25 us more (of ~90 us). Coupled replay (6195 calls): 5.64 -> 5.40 iterations without the
+#: tangent, 7.73 -> 7.16 with it, CPU mean 1.60 -> 1.62 ms, median 1.23 -> 1.30 ms.
 ANDERSON_DEPTH = 0
 #: sparse LU of the reduced matrix: "numba" (fixed-pattern static-pivot LU of :mod:`crankehd.ehd.linalg`, SuperLU
 #: fallback on a bad pivot) or "superlu" (SciPy's SuperLU, ordering and symbolic analysis at every factorisation)

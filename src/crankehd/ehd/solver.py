@@ -99,18 +99,21 @@ SMW_MAX_CELLS = 12
 EXTRAPOLATE_FIRST_TRIAL = False
 #: chord steps may solve with the factorised matrix scaled by rows, ``D A0``, D the ratio of the reduced
 #: matrix's diagonal at the evaluate's first state to the factorised one (:func:`film.chord_row_scale`; costs the
-#: full node fields + assemble instead of the lean ones + residual once per evaluate, ~30 us at 90x24). Off: it
-#: did not pay on the engine's states. Measured (CPU time, alternating with main 6696ca2, load 1-2): on the
-#: benchmark orbit with the tangent, Newton iterations per evaluate 4.97 -> 3.65 (trial 1), 4.57 -> 3.48 (trial
-#: 2), 7.46 -> 6.66 (trial 0), median CPU trial 1 1.21 -> 1.16 ms, trial 2 1.07 -> 1.06, trial 0 2.03 -> 2.08;
-#: without the tangent 6.28 -> 4.78 iterations in trial 1 but no faster (0.67-0.69 ms both); on the coupled
-#: replay (6195 calls) 5.64 -> 5.30 iterations without the tangent, 7.73 -> 7.35 with it, CPU mean 1.59-1.60 ms
-#: both ways, median 1.23 -> 1.25-1.26 ms (the diagonal ratio is no row scale of the Roelands/lined Jacobian)
+#: full node fields + assemble instead of the lean ones + residual once per evaluate, ~30 us at 90x24, ~40 us on
+#: the engine's bearings). Off: it pays on the benchmark orbit, not on the engine's states. Measured (CPU time,
+#: alternating with main 6696ca2, load 1-1.4): ``benchmarks/ehd_solver.py --orbit-steps 200`` with the tangent
+#: 5.67 -> 4.59 Newton iterations per evaluate, median 1.32-1.35 -> 1.26-1.30 ms (trial 1 1.20-1.24 -> 1.11-1.13,
+#: trial 2 1.08-1.12 -> 1.03-1.08, trial 0 2.03-2.06 -> 2.03-2.11 ms), without it 6.68 -> 5.32 iterations,
+#: median 0.82-0.84 -> 0.71-0.72 ms; on the coupled replay (6195 calls; Roelands oil, rough, lined) 5.64 -> 5.30
+#: iterations without the tangent, 7.73 -> 7.35 with it, CPU mean 1.59-1.60 ms both ways, median 1.23 ->
+#: 1.20-1.26 ms: there the chord's contraction (1e-2 - 7e-2) is the factorisation's drift since the last refresh,
+#: which the diagonal ratio does not capture
 CHORD_ROW_SCALE = False
 #: ... with it the Newton's chord contraction is the scaled one; the tangent's adjoint refines on the plain
 #: factorisation, so the contraction handed to its refresh rule (REFRESH_CONTRACTION) is at least
-#: CHORD_DEVIATION_FACTOR times the rms deviation of D from 1 (measured on the orbit with the scaling: factor 0
-#: left 3.16 refinement sweeps per evaluate in trial 1, against 3.08 without the scaling; factor 3: 2.77)
+#: CHORD_DEVIATION_FACTOR times the rms deviation of D from 1 (measured on the orbit with the scaling and the
+#: tangent: factor 0 left 3.48 refinement sweeps per evaluate in trial 1 (3.08 without the scaling), median CPU
+#: 1.20 ms; factor 3: 3.08 sweeps, 0.095 factorisations against 0.060, 1.14 ms)
 CHORD_DEVIATION_FACTOR = 3.0
 #: Anderson acceleration (type II, Walker & Ni 2011, SIAM J. Numer. Anal. 49:1715) of the chord steps of the
 #: compiled Newton loop: depth (secant pairs kept, 1-3; 0 = off). The history belongs to one factorisation and

@@ -72,3 +72,66 @@ def test_gap_adjoint_tangent_matches_the_assembled_gap_jacobian(kind):
     # per row (force rows and moment rows have different scales)
     err = np.abs(T - ref).max(axis=1) / np.abs(ref).max(axis=1)
     assert err.max() <= 1e-12, err
+
+
+def _orbit_tangents(monkeypatch, row_scale, steps=12):
+    """Tangents along a short loaded orbit (eccentricity 0.5 -> 0.9, 3 perturbed trial states per step, as in
+    benchmarks/ehd_solver.py) with the adjoint refinement's row scaling on or off; each compared with the
+    adjoint of a fresh SciPy factorisation of the converged matrix (refined to 1e-13). Returns (largest relative
+    error of a 2x2 block of stiffness or damping, refinement sweeps)."""
+    import scipy.sparse as sps
+    import scipy.sparse.linalg as spla
+    monkeypatch.setattr(S, "ADJOINT_ROW_SCALE", row_scale)
+    worst = [0.0]
+    orig = S._Film.tangent
+
+    def checked(self, ctx, p, th, lu, friction=False):
+        Kst, Dmp, extra = orig(self, ctx, p, th, lu, friction)
+        n = self.n
+        G = np.empty((n, 4))
+        K.adjoint_rhs(self.prim, self.phia, self.phib, ctx["fixed"], ctx["cavitation"], ctx["p0"], self.F,
+                      self.nvec, G)
+        At = sps.csc_matrix((self.A, self.indices, self.indptr), shape=(n, n)).T.tocsc()
+        slu = spla.splu(At)
+        W = slu.solve(G)
+        for _ in range(3):
+            W += slu.solve(G - At @ W)
+        T = np.empty((4, 8))
+        K.gap_adjoint_tangent(W, p, th, self.F, self.nb, self.nz, self.ds, self.dz, ctx["um"], ctx["inv_dt"],
+                              ctx["rt_old"], self.b.ambient_pressure, self.sealed, ctx["fixed"], self.dhr_dq,
+                              self.nvec, ctx["r0"], np.empty((n, 12)), T, ctx["ud"])
+        for got, ref in ((Kst, T[:, :4]), (Dmp, T[:, 4:])):
+            for i in (slice(0, 2), slice(2, 4)):
+                for j in (slice(0, 2), slice(2, 4)):
+                    scale = np.abs(ref[i, j]).max()
+                    if scale > 1e-6 * np.abs(ref).max():     # the force-moment blocks vanish here (no tilt)
+                        worst[0] = max(worst[0], np.abs(got[i, j] - ref[i, j]).max() / scale)
+        return Kst, Dmp, extra
+
+    monkeypatch.setattr(S._Film, "tangent", checked)
+    b = Bearing(diameter=D, width=L, radial_clearance=C, grid=(60, 12), grooves=(Groove(270, 90, 0.004),),
+                supply_pressure=0.5e6)
+    s = FilmSolver(b, Lubricant(viscosity=9.6e-3, density=850.0))
+    period = 60 / 1600 * 2
+    dt = period / 40
+    rng = np.random.default_rng(0)
+    s.evaluate(0.0, -0.5 * C, 0.0, 0.0, OMEGA)
+    s.commit()
+    for k in range(1, steps + 1):
+        eps, ang = 0.5 + 0.4 * k / steps, 2 * math.pi * k / 40
+        x, y = eps * C * math.sin(ang), -eps * C * math.cos(ang)
+        for trial in range(3):
+            d = rng.normal(size=4) * (1e-3 * C if trial < 2 else 0.0)
+            s.evaluate(x + d[0], y + d[1], d[2] / dt * 0.01, d[3] / dt * 0.01, OMEGA, dt=dt)
+        s.commit()
+    return worst[0], s._film.n_refine
+
+
+def test_row_scaled_adjoint_refinement_keeps_the_tangent_and_saves_sweeps(monkeypatch):
+    """ADJOINT_ROW_SCALE (the chord matrix D A1 in the adjoint's refinement, D the diagonal ratio of
+    film.chord_row_scale): the tangent stays within 1e-7 of a fresh factorisation's (the solver's rule; issue 3
+    asks 1e-6), and the refinement needs fewer sweeps than without the scaling."""
+    err_on, sweeps_on = _orbit_tangents(monkeypatch, True)
+    err_off, sweeps_off = _orbit_tangents(monkeypatch, False)
+    assert err_on <= 1e-7 and err_off <= 1e-7, (err_on, err_off)
+    assert sweeps_on < sweeps_off, (sweeps_on, sweeps_off)

@@ -894,6 +894,16 @@ def chord_row_scale(J, Jt, J0, Jt0, ap0, at0, pos, fixed, d):
 
 
 @njit(cache=True)
+def chord_row_scale_inverse(J, Jt, J0, Jt0, ap0, at0, pos, fixed, d, dinv):
+    """:func:`chord_row_scale` into d, and its inverse 1/d into dinv (the tangent's adjoint applies D^-1)."""
+    dev = chord_row_scale(J, Jt, J0, Jt0, ap0, at0, pos, fixed, d)
+    for kk in range(d.shape[0]):
+        k = _U(kk)
+        dinv[k] = 1.0 / d[k]
+    return dev
+
+
+@njit(cache=True)
 def anderson_combination(f, DX, DF, nh, G, g, u):
     """Type-II Anderson acceleration (Walker & Ni 2011, SIAM J. Numer. Anal. 49:1715, eq. (2.2) with mixing 1) of
     a fixed-point iteration x -> x + f(x): with the last ``nh`` differences of the iterates DX[j] = x_{j+1} - x_j
@@ -1834,9 +1844,11 @@ def chord_solve_transposed(X, k, cells, dap, dat, minv, slot, PT, Fp, Fi, Fd, Fv
 
 @njit(cache=True)
 def chord_adjoint_refine(W, G, start, indptr, indices, A, k, cells, dap, dat, minv, slot, PT, Fp, Fi, Fd, Fv, perm,
-                         refine_tol, refine_rate, max_sweeps, predicted, info):
+                         refine_tol, refine_rate, max_sweeps, predicted, info, dinv):
     """:func:`adjoint_refine` with the correction of :func:`chord_correction_transposed`
-    (:func:`chord_solve_transposed`): the same sweeps, stopping and give-up rules."""
+    (:func:`chord_solve_transposed`): the same sweeps, stopping and give-up rules. ``dinv`` (n,): the inverse row
+    scaling D^-1 of the chord matrix ``D A1`` (:func:`chord_row_scale` at the converged state; ones for the plain
+    one): each correction is ``(D A1)^-T r = D^-1 A1^-T r``."""
     n, m = G.shape
     info[0] = 0.0
     if not start:
@@ -1845,6 +1857,10 @@ def chord_adjoint_refine(W, G, start, indptr, indices, A, k, cells, dap, dat, mi
             for c in range(m):
                 W[r, c] = G[r, c]
         chord_solve_transposed(W, k, cells, dap, dat, minv, slot, PT, Fp, Fi, Fd, Fv, perm)
+        for rr_ in range(n):
+            r = _U(rr_)
+            for c in range(m):
+                W[r, c] *= dinv[r]
     res = np.empty((n, m))
     last = np.inf
     for sweep in range(max_sweeps):
@@ -1861,7 +1877,8 @@ def chord_adjoint_refine(W, G, start, indptr, indices, A, k, cells, dap, dat, mi
         chord_solve_transposed(res, k, cells, dap, dat, minv, slot, PT, Fp, Fi, Fd, Fv, perm)
         for rr_ in range(n):
             r = _U(rr_)
+            f = dinv[r]
             for c in range(m):
-                W[r, c] += res[r, c]
+                W[r, c] += res[r, c] * f
         info[0] += 1.0
     return 1

@@ -125,6 +125,13 @@ CHORD_DEVIATION_FACTOR = 3.0
 #: and each costs 15-25 us more (of ~90 us). Coupled replay (6195 calls): 5.64 -> 5.40 iterations without the
 #: tangent, 7.73 -> 7.16 with it, CPU mean 1.60 -> 1.62 ms, median 1.23 -> 1.30 ms.
 ANDERSON_DEPTH = 0
+#: the tangent's adjoint refinement solves with the row-scaled chord matrix ``D A1`` (D as for CHORD_ROW_SCALE, at
+#: the converged state: the same smooth change of the film's conductances between trial states; ~9 us). Measured
+#: (lead, load 0.6-0.9): benchmark orbit with the tangent 2.43 -> 1.93 refinement sweeps per evaluate, median
+#: 1.17 -> 1.07 ms (trial 1 1.07 -> 0.98, trial 2 0.94 -> 0.88 ms); coupled replay neutral (CPU mean 1.42 ms
+#: both ways, with-tangent calls 2.73 ms); tangent error against a fresh factorisation 2.7e-8 -> 1.2e-8 on the
+#: orbit, 1.7e-8 -> 4.2e-8 on the replay (the REFINE_TOL rule is unchanged)
+ADJOINT_ROW_SCALE = True
 #: sparse LU of the reduced matrix: "numba" (fixed-pattern static-pivot LU of :mod:`crankehd.ehd.linalg`, SuperLU
 #: fallback on a bad pivot) or "superlu" (SciPy's SuperLU, ordering and symbolic analysis at every factorisation)
 LINEAR_SOLVERS = ("numba", "superlu")
@@ -764,7 +771,8 @@ class _Film:
         cost 180 us per evaluate at the first trial after a commit, 20-30 us at the later ones); that one when the
         chord steps' cache is full (:func:`film.adjoint_refine`)."""
         start = prev is not None and prev.shape == G.shape
-        W = prev.copy() if start else np.empty_like(G)
+        # refined in place: on failure the caller solves afresh and replaces it (a copy cost ~10 us in situ)
+        W = prev if start else np.empty_like(G)
         sym = self.lin.sym
         info = self._refine_info
         J0, Jt0, ap0, at0 = lu.chord
@@ -780,10 +788,11 @@ class _Film:
         if k == -1:
             return None
         if k >= 0:
+            dinv = self._adjoint_row_scale(ctx, lu)
             status = K.chord_adjoint_refine(W, G, start, self.indptr, self.indices, self.A, k, self.q_cells, dap,
                                             dat, self.q_minv, self.smw_slot, self.smw_PT, sym.Fp, sym.Fi, sym.Fd,
                                             lu.F, sym.perm, REFINE_TOL, REFINE_RATE, REFINE_SWEEPS,
-                                            REFINE_PREDICTED, info)
+                                            REFINE_PREDICTED, info, dinv)
         else:
             k = self._transposed_correction(ctx, lu)
             if k < 0:
@@ -794,6 +803,20 @@ class _Film:
                                       REFINE_PREDICTED, info)
         self.n_refine += int(info[0])
         return W if status == 0 else None
+
+    def _adjoint_row_scale(self, ctx, lu):
+        """D^-1 (n,) of the adjoint refinement's row-scaled chord matrix ``D A1`` (ADJOINT_ROW_SCALE): D the ratio of
+        the converged reduced matrix's diagonal (self.J, self.Jt of the last linearisation) to the factorised one
+        (:func:`film.chord_row_scale`); ones when off."""
+        n = self.n
+        if getattr(self, "_adj_dinv", None) is None:
+            self._adj_dinv = (np.ones(n), np.ones(n))
+        d, dinv = self._adj_dinv
+        if not ADJOINT_ROW_SCALE:
+            return dinv
+        J0, Jt0, ap0, at0 = lu.chord
+        K.chord_row_scale_inverse(self.J, self.Jt, J0, Jt0, ap0, at0, self.pos, ctx["fixed"], d, dinv)
+        return dinv
 
     def _adjoint_python(self, solve_t, G, prev):
         """The refinement of :meth:`_adjoint` with a SuperLU chord factorisation (solve_t: X -> LU^-T X)."""
@@ -837,7 +860,7 @@ class _Film:
         area = self.ds * self.dz
         fixed = ctx["fixed"]
         if self.Cd is None:
-            G = np.empty((n, 5 if friction else 4))
+            G = self._adjoint_rhs_buffer(5 if friction else 4)
             K.adjoint_rhs(self.prim, self.phia, self.phib, fixed, ctx["cavitation"], ctx["p0"], F, self.nvec, G)
             if friction:
                 parts = self._friction_partials(ctx, p, th)
@@ -885,6 +908,14 @@ class _Film:
         nvec = np.column_stack([self.sa, -self.ca, self.zz * self.ca, self.zz * self.sa]) * area
         T = nvec.T @ Y
         return T[:, :4].copy(), T[:, 4:].copy(), None
+
+    def _adjoint_rhs_buffer(self, m):
+        """The adjoint's right-hand side G (n, m), a work array kept per column count (G is not kept by callers)."""
+        bufs = self.__dict__.setdefault("_adjoint_G", {})
+        G = bufs.get(m)
+        if G is None:
+            G = bufs[m] = np.empty((self.n, m))
+        return G
 
     def _friction_partials(self, ctx, p, th):
         """The journal friction torque's partial derivatives at the converged film (film.friction_derivatives):
@@ -992,6 +1023,18 @@ def _copy_friction_tangent(res, keep):
     for name in ("friction_stiffness", "friction_damping", "spin_derivative"):
         v = getattr(res, name)
         setattr(res, name, v.copy() if (keep and v is not None) else None)
+
+
+def _finite_result(res):
+    """True if the outputs a caller uses (forces, moments, torques, film thickness, flows, and the tangents present)
+    are all finite: one sum of them, non-finite exactly when one of them is (inf - inf is NaN; the magnitudes,
+    at most ~1e16 in any unit here, cannot overflow a sum)."""
+    total = (res.force[0] + res.force[1] + res.moment[0] + res.moment[1] + res.friction_torque
+             + res.friction_torque_shell + res.min_film_thickness + res.supply_flow + res.side_flow)
+    for arr in (res.stiffness, res.damping, res.friction_stiffness, res.friction_damping, res.spin_derivative):
+        if arr is not None:
+            total += arr.sum()
+    return math.isfinite(total)
 
 
 def _check_state(name, v):
@@ -1135,13 +1178,7 @@ class FilmSolver:
         p, th, lu, it, edge = film.solve_elastic(ctx, p_start, th_start)
         res = film.outputs(ctx, p, th, lu, it, edge, tangent=tangent, fields=fields,
                            friction_tangent=friction_tangent)
-        vals = [res.force, res.moment, (res.friction_torque, res.friction_torque_shell, res.min_film_thickness,
-                                         res.supply_flow, res.side_flow)]
-        if tangent:
-            vals += [res.stiffness.ravel(), res.damping.ravel()]
-        if res.spin_derivative is not None:
-            vals += [res.friction_stiffness, res.friction_damping, res.spin_derivative]
-        if not np.isfinite(np.concatenate(vals)).all():   # never hand a NaN to the caller
+        if not _finite_result(res):   # never hand a NaN to the caller
             raise ConvergenceError("film outputs are not finite", state=film._state(ctx, p, th))
         self._p, self._th = p, th
         self._last = (p, th, film.F[K.F_RHO] * th, film.F[K.F_H] - ctx["hr_rigid"], res)

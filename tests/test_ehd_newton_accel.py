@@ -1,6 +1,5 @@
 """Acceleration of the warm-started film Newton (issue 3, Speed): the row-scaled chord matrix D A0
-(solver.CHORD_ROW_SCALE, film.chord_row_scale) and the Anderson acceleration of the chord steps
-(solver.ANDERSON_DEPTH, film.anderson_combination) change how the Newton gets to the discrete solution, not the
+(solver.CHORD_ROW_SCALE, film.chord_row_scale) changes how the Newton gets to the discrete solution, not the
 solution: checked on a dynamically loaded orbit of the benchmark kind (90x24 grooved bearing, eccentricity
 0.3 -> 0.95, three trial states per step as a multibody Newton makes them, then commit) against the same solver
 without them.
@@ -8,8 +7,7 @@ without them.
 References: the un-accelerated solver, whose converged films are the discrete solution to its stopping
 tolerance (STEP_TOL 1e-10 of the peak pressure; ERROR_TOL 1e-11): the forces must agree to 1e-9 relative, the
 accuracy issue 3 asks of the speed path; and the accelerated Newton must take no more iterations in total. The
-kernels: the Anderson coefficients are the least-squares solution of Walker & Ni (2011), SIAM J. Numer. Anal.
-49:1715, eq. (2.2), checked against numpy.linalg.lstsq; a Jacobian scaled row-wise by c gives D = c exactly.
+kernel: a Jacobian scaled row-wise by c gives D = c exactly.
 """
 
 import math
@@ -58,10 +56,7 @@ def run_orbit(tangent):
 
 
 @pytest.mark.parametrize("name, on, off, tangent", [
-    ("row scaling", {"CHORD_ROW_SCALE": True, "ANDERSON_DEPTH": 0}, {"CHORD_ROW_SCALE": False, "ANDERSON_DEPTH": 0},
-     True),
-    ("anderson", {"CHORD_ROW_SCALE": False, "ANDERSON_DEPTH": 2}, {"CHORD_ROW_SCALE": False, "ANDERSON_DEPTH": 0},
-     False),
+    ("row scaling", {"CHORD_ROW_SCALE": True}, {"CHORD_ROW_SCALE": False}, True),
 ])
 def test_acceleration_keeps_the_answers_and_saves_iterations(monkeypatch, name, on, off, tangent):
     runs = {}
@@ -80,24 +75,6 @@ def test_acceleration_keeps_the_answers_and_saves_iterations(monkeypatch, name, 
     it_on = sum(r.iterations for r in runs["on"])
     it_off = sum(r.iterations for r in runs["off"])
     assert it_on <= it_off, (name, it_on, it_off)
-
-
-def test_anderson_coefficients_are_the_least_squares_solution():
-    rng = np.random.default_rng(0)
-    n2, m = 40, 3
-    f = rng.normal(size=n2)
-    DX = rng.normal(size=(m, n2))
-    DF = rng.normal(size=(m, n2))
-    G = np.empty((m, m))
-    g = np.empty(m)
-    u = np.empty(n2)
-    assert K.anderson_combination(f, DX, DF, m, G, g, u)
-    gamma = np.linalg.lstsq(DF.T, f, rcond=None)[0]
-    assert np.allclose(g, gamma, rtol=1e-8, atol=1e-12)
-    assert np.allclose(u, f - (DX + DF).T @ gamma, rtol=1e-8, atol=1e-12)
-    # a vanishing difference (a zero row) is refused: the caller takes the plain step
-    DF[1] = 0.0
-    assert not K.anderson_combination(f, DX, DF, m, G, g, u)
 
 
 def test_row_scale_of_a_row_scaled_jacobian():

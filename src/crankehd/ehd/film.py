@@ -904,62 +904,13 @@ def chord_row_scale_inverse(J, Jt, J0, Jt0, ap0, at0, pos, fixed, d, dinv):
 
 
 @njit(cache=True)
-def anderson_combination(f, DX, DF, nh, G, g, u):
-    """Type-II Anderson acceleration (Walker & Ni 2011, SIAM J. Numer. Anal. 49:1715, eq. (2.2) with mixing 1) of
-    a fixed-point iteration x -> x + f(x): with the last ``nh`` differences of the iterates DX[j] = x_{j+1} - x_j
-    and of their steps DF[j] = f_{j+1} - f_j (rows, in any order), the combined update ``u = f - (DX + DF)^T
-    gamma`` with gamma the least-squares solution of min |f - DF^T gamma| (normal equations of the nh x nh Gram
-    matrix G, work g, equilibrated to a unit diagonal and regularised by 1e-10 of it: nearly parallel pairs get a
-    small combined weight instead of a large cancelling one). Returns False, u untouched, when the Gram matrix is
-    singular (the caller then takes the plain step and drops the history)."""
-    n2 = f.shape[0]
-    for i in range(nh):
-        acc = 0.0
-        for kk in range(n2):
-            k = _U(kk)
-            acc += DF[i, k] * f[k]
-        g[i] = acc
-        for j in range(i, nh):
-            acc = 0.0
-            for kk in range(n2):
-                k = _U(kk)
-                acc += DF[i, k] * DF[j, k]
-            G[i, j] = acc
-            G[j, i] = acc
-    for i in range(nh):
-        if not (G[i, i] > 0.0 and G[i, i] < np.inf):
-            return False
-    d = np.empty(nh)
-    for i in range(nh):
-        d[i] = 1.0 / math.sqrt(G[i, i])
-    M = np.empty((nh, nh))
-    b = np.empty(nh)
-    for i in range(nh):
-        b[i] = g[i] * d[i]
-        for j in range(nh):
-            M[i, j] = G[i, j] * d[i] * d[j]
-        M[i, i] += 1e-10
-    if not _dense_solve(M, b):
-        return False
-    for i in range(nh):
-        g[i] = b[i] * d[i]
-    for kk in range(n2):
-        k = _U(kk)
-        acc = f[k]
-        for j in range(nh):
-            acc -= g[j] * (DX[j, k] + DF[j, k])
-        u[k] = acc
-    return True
-
-
-@njit(cache=True)
 def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, chord_rate, step_growth,
                      step_floor, linearised, Fp, Fi, Fd, Fv, perm, y, J0, Jt0,
                      hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_star, lub, F,
                      nb, pos, nz, ds, dz, um, rt_old, p_amb, sealed, R, J, Jt,
                      indptr, indices, fixed, p_fix, p_cav, p0, r0, cavitation, A, rhs, prim, phi, phia, phib,
                      use_min, E, dp, dth, info, need_jac, sfw, ud, err_tol, ap0, at0, smw_tol, slot, cached, PT,
-                     count, DX, DF, row_scale, dev_factor):
+                     count, row_scale, dev_factor):
     """The film solver's Newton-FBNS loop in its full-step phase, in one compiled call (see solver._Film.solve).
 
     Iterates from iteration ``it`` with the fixed-pattern LU (Fp, Fi, Fd, Fv, perm) of a reduced matrix and the
@@ -975,18 +926,14 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
     ``row_scale`` (solver.CHORD_ROW_SCALE): a call that starts with a chord step solves with the row-scaled
     ``D A0`` (:func:`chord_row_scale`, D from the first state's Jacobian diagonal, kept for the call); the
     contraction reported in info[5] is then at least ``dev_factor`` times the rms of D - 1
-    (solver.CHORD_DEVIATION_FACTOR). DX, DF (m, 2n) with m > 0 rows (solver.ANDERSON_DEPTH): work arrays of the
-    Anderson acceleration (:func:`anderson_combination`) of the chord steps, in (p / p_crit, theta), history
-    dropped at each projected step; the stopping rules keep measuring the plain chord step at each iterate, the
-    predicted-error stop with the contraction of the last plain step pair when the observed one is accelerated.
+    (solver.CHORD_DEVIATION_FACTOR).
 
     Returns, with the full linearisation (A, rhs, prim, phi, phia, phib, E, F, R) of the current (p, th) in the
     arrays (on convergence with ``need_jac`` False only the fields F and the residual R): 0 converged (the step just applied was <= tol), 1 a factorisation of A is needed, 2 non-finite
     step or merit, 3 iteration ``it_max`` passed (the line-search phase follows), 4 a non-positive smooth gap.
     ``info`` (out): iteration, last step size, edge flow, merit, 1.0 if the last step was a chord one, the
-    contraction of that last chord step (its size over the one before; 0 after a fresh factorisation); with the
-    Anderson acceleration on and info of 8 entries, 6 and 7 count (add) the projected steps and the Anderson
-    updates. p, th are updated in place.
+    contraction of that last chord step (its size over the one before; 0 after a fresh factorisation). p, th are
+    updated in place.
     """
     n = p.shape[0]
     work = np.empty(n)
@@ -997,21 +944,6 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
     cells = np.empty(PT.shape[0], np.int64)
     dap_w = np.empty(PT.shape[0])
     dat_w = np.empty(PT.shape[0])
-    # Anderson acceleration of the chord steps (DX, DF: work arrays of m_aa > 0 rows): a ring of the secant
-    # pairs of this call in the scaled unknowns (p / p_crit, theta)
-    m_aa = DX.shape[0]
-    n2 = 2 * n if m_aa > 0 else 0
-    f_aa = np.empty(n2)
-    f_prev = np.empty(n2)
-    u_aa = np.empty(n2)
-    G_aa = np.empty((max(m_aa, 1), max(m_aa, 1)))
-    g_aa = np.empty(max(m_aa, 1))
-    nh = 0              # secant pairs held
-    head = 0            # next ring row
-    have_prev = False   # f_prev and u_aa hold the previous step and the update applied after it
-    aa_scale = p_crit
-    accelerated = False  # the update just applied was an Anderson combination
-    rho_plain = 0.0     # contraction of the last plain step pair (the chord's own)
     # row scaling of the chord matrix, D A0 (:func:`chord_row_scale`), set at the first state of a chord call
     dscale = np.ones(n)
     use_d = False
@@ -1104,14 +1036,8 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
             break
         # converged: the step is below ``tol``, or (a chord step after another step of the same factorisation)
         # the error left after applying it, predicted from the observed contraction rho = size / last as
-        # size rho / (1 - rho) (a contraction at least this fast continues), is below ``err_tol``. After an
-        # Anderson update the observed ratio is the accelerated one, not the chord's: the error left by the plain
-        # step applied here is then predicted with the chord's own contraction (the last plain pair's, if larger)
+        # size rho / (1 - rho) (a contraction at least this fast continues), is below ``err_tol``
         rho = size / last
-        if accelerated and rho_plain > rho:
-            rho = rho_plain
-        elif stepped and reuse and not accelerated:
-            rho_plain = rho
         if size <= tol or (reuse and stepped and rho <= 0.5 and size * rho <= err_tol * (1.0 - rho)):
             info[5] = rho if reuse else 0.0
             if use_d and reuse and dev_factor * d_dev > info[5]:
@@ -1143,43 +1069,6 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
         if ldp > step_limit:
             lam = step_limit / ldp
             chord_ok = False
-        accelerated = False
-        if m_aa > 0:
-            inv_s = 1.0 / aa_scale
-            for kk in range(n):
-                k = _U(kk)
-                f_aa[k] = dp[k] * inv_s
-                f_aa[_U(n + kk)] = dth[k]
-            if have_prev and chord_ok:
-                # the secant pair of the last update: (x_k - x_{k-1}, f_k - f_{k-1})
-                for kk in range(n2):
-                    k = _U(kk)
-                    DX[head, k] = u_aa[k]
-                    DF[head, k] = f_aa[k] - f_prev[k]
-                head = (head + 1) % m_aa
-                if nh < m_aa:
-                    nh += 1
-            for kk in range(n2):
-                k = _U(kk)
-                f_prev[k] = f_aa[k]
-            if nh > 0 and chord_ok:
-                if anderson_combination(f_aa, DX, DF, nh, G_aa, g_aa, u_aa):
-                    accelerated = True
-                    for kk in range(n):
-                        k = _U(kk)
-                        dp[k] = u_aa[k] * aa_scale
-                        dth[k] = u_aa[_U(n + kk)]
-                    ldp = 0.0
-                    for kk in range(n):
-                        a = abs(dp[_U(kk)])
-                        if a > ldp:
-                            ldp = a
-                    if ldp > step_limit:
-                        lam = step_limit / ldp
-                        chord_ok = False
-                else:
-                    nh = 0
-                    head = 0
         clipped = False
         for kk in range(n):
             k = _U(kk)
@@ -1191,22 +1080,8 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
                 if tc != tk or pc != pk:
                     clipped = True
                 tk, pk = tc, pc
-            if m_aa > 0:
-                # the update applied (after the projection), for the next secant pair
-                u_aa[k] = (pk - p[k]) / aa_scale
-                u_aa[_U(n + kk)] = tk - th[k]
             p[k] = pk
             th[k] = tk
-        if m_aa > 0:
-            # a projected step: the active set moved, the secant pairs (and the one across this step) describe
-            # another map
-            have_prev = not clipped
-            if clipped:
-                nh = 0
-                head = 0
-            if info.shape[0] > 7:    # counts for the benchmarks: projected steps, Anderson updates
-                info[6] += 1.0 if clipped else 0.0
-                info[7] += 1.0 if accelerated else 0.0
         it += 1
         info[0] = it
         if not chord_ok:

@@ -109,22 +109,15 @@ EXTRAPOLATE_FIRST_TRIAL = False
 #: 1.20-1.26 ms: there the chord's contraction (1e-2 - 7e-2) is the factorisation's drift since the last refresh,
 #: which the diagonal ratio does not capture
 CHORD_ROW_SCALE = False
+# (Removed: Anderson acceleration of the chord steps, depth 2, Walker & Ni 2011. Measured: orbit 5.67 -> 5.29
+# iterations with the tangent but median 1.31 -> 1.39 ms (each step 15-25 us more); coupled replay 5.64 -> 5.40
+# iterations, CPU mean 1.60 -> 1.62 ms, median 1.23 -> 1.30 ms: the chord error is not in a few modes.)
 #: ... with it the Newton's chord contraction is the scaled one; the tangent's adjoint refines on the plain
 #: factorisation, so the contraction handed to its refresh rule (REFRESH_CONTRACTION) is at least
 #: CHORD_DEVIATION_FACTOR times the rms deviation of D from 1 (measured on the orbit with the scaling and the
 #: tangent: factor 0 left 3.48 refinement sweeps per evaluate in trial 1 (3.08 without the scaling), median CPU
 #: 1.20 ms; factor 3: 3.08 sweeps, 0.095 factorisations against 0.060, 1.14 ms)
 CHORD_DEVIATION_FACTOR = 3.0
-#: Anderson acceleration (type II, Walker & Ni 2011, SIAM J. Numer. Anal. 49:1715) of the chord steps of the
-#: compiled Newton loop: depth (secant pairs kept, 1-3; 0 = off). The history belongs to one factorisation and
-#: one call and is dropped at every projected step. Off: it did not pay. Measured (CPU time, load 1-1.4): on the
-#: benchmark orbit depth 2 took 5.29 Newton iterations per evaluate with the tangent (5.67 without it), median
-#: 1.39 ms against 1.31 (trial 1 1.26 against 1.20 ms), without the tangent 6.05 iterations (6.68), 0.86 ms
-#: against 0.82; depth 1-3 cut the mean iterations of trial 1 (no tangent) from 6.28 to 5.4-5.55 but not the
-#: median 5: the accelerated steps contract at 1e-2 - 5e-2 like the plain ones (the error is not in a few modes),
-#: and each costs 15-25 us more (of ~90 us). Coupled replay (6195 calls): 5.64 -> 5.40 iterations without the
-#: tangent, 7.73 -> 7.16 with it, CPU mean 1.60 -> 1.62 ms, median 1.23 -> 1.30 ms.
-ANDERSON_DEPTH = 0
 #: the tangent's adjoint refinement solves with the row-scaled chord matrix ``D A1`` (D as for CHORD_ROW_SCALE, at
 #: the converged state: the same smooth change of the film's conductances between trial states; ~9 us). Measured
 #: (lead, load 0.6-0.9): benchmark orbit with the tangent 2.43 -> 1.93 refinement sweeps per evaluate, median
@@ -410,15 +403,12 @@ class _Film:
         in place); Python only factorises. Returns (True, solve's result) or (False, the state to continue from
         in the line-search phase, or after a SuperLU fallback factorisation)."""
         b = self.b
-        info = np.zeros(8)     # 6, 7: projected steps and Anderson updates of the solve (film.full_step_newton)
+        info = np.zeros(6)     # see film.full_step_newton
         info[1] = CHORD_START / CHORD_RATE
         if self._work_y is None:
             self._work_y = np.empty(self.n)
         empty = np.empty(0)
         sym = self.lin.sym
-        depth = max(int(ANDERSON_DEPTH), 0)
-        aa_DX = np.empty((depth, 2 * self.n))   # the Anderson acceleration's secant pairs (work arrays)
-        aa_DF = np.empty((depth, 2 * self.n))
         it, reuse, linearised = 1, lu is not None, False
         while True:
             if lu is not None:
@@ -437,7 +427,7 @@ class _Film:
                 b.cavitation_pressure, ctx["p0"], ctx["r0"], ctx["cavitation"], self.A, self.rhs, self.prim,
                 self.phi, self.phia, self.phib, ctx.get("use_min", False), self.E, self.dp, self.dth, info,
                 ctx.get("need_jac", True) or self.Cd is not None, self.sfw, ctx["ud"], ERROR_TOL, ap0, at0,
-                SMW_TOL, self.smw_slot, self.smw_cached, self.smw_PT, self.smw_count, aa_DX, aa_DF,
+                SMW_TOL, self.smw_slot, self.smw_cached, self.smw_PT, self.smw_count,
                 CHORD_ROW_SCALE, CHORD_DEVIATION_FACTOR)
             linearised = True
             it = int(info[0])

@@ -1,13 +1,16 @@
-"""Acceleration of the warm-started film Newton (issue 3, Speed): the row-scaled chord matrix D A0
-(solver.CHORD_ROW_SCALE, film.chord_row_scale) changes how the Newton gets to the discrete solution, not the
-solution: checked on a dynamically loaded orbit of the benchmark kind (90x24 grooved bearing, eccentricity
-0.3 -> 0.95, three trial states per step as a multibody Newton makes them, then commit) against the same solver
-without them.
+"""Acceleration of the warm-started film Newton and tangent (issue 3, Speed): the row-scaled chord matrix D A0
+(solver.CHORD_ROW_SCALE, film.chord_row_scale; solver.CHORD_ROW_SCALE_MOVED, film.chord_row_scale_moved) and the
+rescaled start of the tangent's adjoint (solver.ADJOINT_START_SCALE, film.adjoint_start_scale) change how the
+solver gets to the discrete solution, not the solution: checked on a dynamically loaded orbit of the benchmark
+kind (90x24 grooved bearing, eccentricity 0.3 -> 0.95, three trial states per step as a multibody Newton makes
+them, then commit) against the same solver without them.
 
 References: the un-accelerated solver, whose converged films are the discrete solution to its stopping
 tolerance (STEP_TOL 1e-10 of the peak pressure; ERROR_TOL 1e-11): the forces must agree to 1e-9 relative, the
-accuracy issue 3 asks of the speed path; and the accelerated Newton must take no more iterations in total. The
-kernel: a Jacobian scaled row-wise by c gives D = c exactly.
+accuracy issue 3 asks of the speed path, the tangents to 1e-7 (its REFINE_TOL rule; issue 3 asks 1e-6); and the
+accelerated solver must take no more Newton iterations (adjoint sweeps) in total. The kernels: a Jacobian scaled
+row-wise by c gives D = c exactly; for a row-scaled matrix A1 = D A the rescaled adjoint A^-T G is A1^-T G
+exactly; the moved D agrees with the one computed from the new state's Jacobian (film.chord_row_scale).
 """
 
 import math
@@ -36,27 +39,28 @@ def orbit_state(k, n):
             -de * math.cos(ang) + e * da * math.sin(ang), period / n)
 
 
-def run_orbit(tangent):
+def run_orbit(tangent, solver=False, steps=STEPS, evaluated=EVALUATED):
     b = Bearing(diameter=D, width=L, radial_clearance=C, grid=(90, 24), grooves=(Groove(270, 90, 0.004),),
                 supply_pressure=0.5e6)
     s = FilmSolver(b, Lubricant(viscosity=9.6e-3, density=850.0))
-    x, y, vx, vy, _ = orbit_state(0, STEPS)
+    x, y, vx, vy, _ = orbit_state(0, steps)
     s.evaluate(x, y, vx, vy, OMEGA)
     s.commit()
     rng = np.random.default_rng(5)
     out = []
-    for k in range(1, EVALUATED + 1):
-        x, y, vx, vy, dt = orbit_state(k, STEPS)
+    for k in range(1, evaluated + 1):
+        x, y, vx, vy, dt = orbit_state(k, steps)
         for trial in range(3):
             d = rng.normal(size=4) * (1e-3 * C if trial < 2 else 0.0)
             out.append(s.evaluate(x + d[0], y + d[1], vx + d[2] / dt * 0.01, vy + d[3] / dt * 0.01, OMEGA, dt=dt,
                                   tangent=tangent))
         s.commit()
-    return out
+    return (out, s) if solver else out
 
 
 @pytest.mark.parametrize("name, on, off, tangent", [
     ("row scaling", {"CHORD_ROW_SCALE": True}, {"CHORD_ROW_SCALE": False}, True),
+    ("moved row scaling", {"CHORD_ROW_SCALE_MOVED": True}, {"CHORD_ROW_SCALE_MOVED": False}, True),
 ])
 def test_acceleration_keeps_the_answers_and_saves_iterations(monkeypatch, name, on, off, tangent):
     runs = {}
@@ -107,3 +111,92 @@ def test_row_scale_of_a_row_scaled_jacobian():
     Jt[indices == 7] *= 10.0
     K.chord_row_scale(J, Jt, J0, Jt0, ap0, at0, pos, fixed, d)
     assert d[7] == 1.0
+
+
+def test_rescaled_adjoint_start_keeps_the_tangent_and_saves_sweeps(monkeypatch):
+    runs = {}
+    for flag in (True, False):
+        monkeypatch.setattr(S, "ADJOINT_START_SCALE", flag)
+        # the benchmark's step (200 per cycle): trial states close enough for the start to matter
+        runs[flag] = run_orbit(True, solver=True, steps=200, evaluated=100)
+    tangent = 0.0
+    for a, b in zip(runs[True][0], runs[False][0]):
+        for ta, tb in ((a.stiffness[:2, :2], b.stiffness[:2, :2]), (a.damping[:2, :2], b.damping[:2, :2])):
+            tangent = max(tangent, np.abs(ta - tb).max() / np.abs(tb).max())
+    assert tangent <= 1e-7, tangent
+    assert runs[True][1]._film.n_refine < runs[False][1]._film.n_refine, (runs[True][1]._film.n_refine,
+                                                                         runs[False][1]._film.n_refine)
+
+
+def test_adjoint_start_scale_of_a_row_scaled_matrix():
+    """A1 = D A (rows scaled by D, here of a random film-pattern matrix): the previous adjoint W0 = A^-T G rescaled
+    row-wise by diag(A) / diag(A1) = 1/D is A1^-T G to round-off (checked against scipy's spsolve); rows whose
+    choice of unknown changed are left as they were, and the new diagonal and choices are stored."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+    nt, nz = 12, 4
+    indptr, indices, nb, pos = K.build_pattern(nt, nz, False)
+    n = nt * nz
+    rng = np.random.default_rng(2)
+    vals = rng.uniform(-1.0, 0.0, size=indices.shape[0])
+    A = sp.csc_matrix((vals, indices, indptr), shape=(n, n))
+    A.setdiag(0.0)
+    A = (A + sp.diags(np.abs(A).sum(axis=1).A1 + 1.0)).tocsc()
+    A.sort_indices()
+    Dr = rng.uniform(0.8, 1.25, size=n)
+    A1 = (sp.diags(Dr) @ A).tocsc()
+    A1.sort_indices()
+    assert np.array_equal(A1.indices, indices) and np.array_equal(A.indices, indices)
+    G = rng.normal(size=(n, 4))
+    W = np.column_stack([spla.spsolve(A.T.tocsc(), G[:, c]) for c in range(4)])
+    prim = np.ones(n, dtype=np.bool_)
+    diag_prev = np.empty(n)
+    prim_prev = np.empty(n, dtype=np.bool_)
+    K.adjoint_start_scale(W, A.data, pos, prim, diag_prev, prim_prev, False)     # store only
+    assert np.array_equal(diag_prev, A.diagonal())
+    W_keep = W.copy()
+    prim_new = prim.copy()
+    prim_new[3] = False
+    K.adjoint_start_scale(W, A1.data, pos, prim_new, diag_prev, prim_prev, True)
+    exact = np.column_stack([spla.spsolve(A1.T.tocsc(), G[:, c]) for c in range(4)])
+    rows = np.arange(n) != 3
+    assert np.allclose(W[rows], exact[rows], rtol=1e-12, atol=1e-14 * np.abs(exact).max())
+    assert np.array_equal(W[3], W_keep[3])
+    assert np.array_equal(diag_prev, A1.diagonal()) and not prim_prev[3]
+
+
+def test_moved_row_scale_agrees_with_the_computed_one():
+    """After a tangent the solver keeps the adjoint's row scaling D of its factorisation with that state; moved
+    with the rigid gap to a state 1e-3 c away (film.chord_row_scale_moved) it must agree with D computed from
+    that state's own Jacobian at the same film (film.chord_row_scale, the reference) far better than the unmoved
+    D does (measured: rms 2.9e-5 against 5.4e-3 on the benchmark orbit)."""
+    b = Bearing(diameter=D, width=L, radial_clearance=C, grid=(90, 24), grooves=(Groove(270, 90, 0.004),),
+                supply_pressure=0.5e6)
+    s = FilmSolver(b, Lubricant(viscosity=9.6e-3, density=850.0))
+    x, y, vx, vy, dt = orbit_state(5, STEPS)
+    s.evaluate(x, y, vx, vy, OMEGA)
+    s.commit()
+    x, y, vx, vy, dt = orbit_state(6, STEPS)
+    s.evaluate(x, y, vx, vy, OMEGA, dt=dt)
+    s.evaluate(x + 2e-3 * C, y, vx, vy, OMEGA, dt=dt)     # a chord evaluate with the tangent: D is kept
+    film = s._film
+    assert film._chord_d_owner is film.last_lu
+    d0, h0, hr0, prim0 = (a.copy() for a in film._chord_d_state)
+    # the next trial state, at the last film (the Newton's first state)
+    q = np.array([x - 1e-3 * C, y + 1e-3 * C, 0.0, 0.0])
+    qd = np.array([vx, vy, 0.0, 0.0])
+    ctx = film.context(q, qd, OMEGA, 0.0, 1.0 / dt, s._rt_old, s._u_old)
+    moved = np.empty(film.n)
+    K.chord_row_scale_moved(d0, h0, hr0, prim0, ctx["hr"], ctx["fixed"], moved)
+    F = film.F.copy()
+    R, J, Jt = np.zeros(film.n), np.zeros_like(film.J), np.zeros_like(film.Jt)
+    K.node_fields(s._p, ctx["hr"], ctx["hr_dot"], ctx["u_old"], ctx["inv_dt"], ctx["winkler"], b.roughness,
+                  b.roughness_gamma, b.asperity_k, b.composite_modulus, film.lub_params, F, film.sfw)
+    K.assemble(s._p, s._th, F, K.D_P, True, film.nb, film.pos, film.nz, film.ds, film.dz, ctx["um"],
+               ctx["inv_dt"], ctx["rt_old"], b.ambient_pressure, film.sealed, R, J, Jt, ctx["ud"])
+    J0, Jt0, ap0, at0 = film.last_lu.chord
+    exact = np.empty(film.n)
+    K.chord_row_scale(J, Jt, J0, Jt0, ap0, at0, film.pos, ctx["fixed"], exact)
+    err_moved = math.sqrt(np.mean((moved - exact) ** 2))
+    err_unmoved = math.sqrt(np.mean((d0 - exact) ** 2))
+    assert err_moved <= 0.05 * err_unmoved, (err_moved, err_unmoved)

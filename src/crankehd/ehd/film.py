@@ -894,6 +894,26 @@ def chord_row_scale(J, Jt, J0, Jt0, ap0, at0, pos, fixed, d):
 
 
 @njit(cache=True)
+def chord_row_scale_moved(d0, h0, hr0, prim0, hr, fixed, d):
+    """The row scaling of :func:`chord_row_scale` at a new state from the one computed at an earlier state of the
+    same factorisation (``d0``, with that state's film thickness h0, rigid gap hr0 and choices of unknown prim0),
+    moved with the rigid gap: the diagonal of a pressure row is a sum of face conductances ~ h^3, that of a
+    fill-fraction row a Couette and squeeze outflow ~ h, so ``d = d0 (1 + (hr - hr0) / h0)^(3 or 1)``. Measured
+    on the benchmark orbit (trial states 1e-3 c apart): rms of (d - exact d) 2.9e-5, against 5.4e-3 for d0 itself
+    and 5.7e-2 for d = 1. Feed rows, and factors outside [1/4, 4], keep 1."""
+    for kk in range(d.shape[0]):
+        k = _U(kk)
+        v = 1.0
+        if not fixed[k]:
+            g = 1.0 + (hr[k] - hr0[k]) / h0[k]
+            if g > 0.5 and g < 2.0:
+                v = d0[k] * (g * g * g if prim0[k] else g)
+                if not (v > 0.25 and v < 4.0):
+                    v = 1.0
+        d[k] = v
+
+
+@njit(cache=True)
 def chord_row_scale_inverse(J, Jt, J0, Jt0, ap0, at0, pos, fixed, d, dinv):
     """:func:`chord_row_scale` into d, and its inverse 1/d into dinv (the tangent's adjoint applies D^-1)."""
     dev = chord_row_scale(J, Jt, J0, Jt0, ap0, at0, pos, fixed, d)
@@ -910,7 +930,7 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
                      nb, pos, nz, ds, dz, um, rt_old, p_amb, sealed, R, J, Jt,
                      indptr, indices, fixed, p_fix, p_cav, p0, r0, cavitation, A, rhs, prim, phi, phia, phib,
                      use_min, E, dp, dth, info, need_jac, sfw, ud, err_tol, ap0, at0, smw_tol, slot, cached, PT,
-                     count, row_scale, dev_factor):
+                     count, row_scale, dev_factor, d_given):
     """The film solver's Newton-FBNS loop in its full-step phase, in one compiled call (see solver._Film.solve).
 
     Iterates from iteration ``it`` with the fixed-pattern LU (Fp, Fi, Fd, Fv, perm) of a reduced matrix and the
@@ -926,7 +946,8 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
     ``row_scale`` (solver.CHORD_ROW_SCALE): a call that starts with a chord step solves with the row-scaled
     ``D A0`` (:func:`chord_row_scale`, D from the first state's Jacobian diagonal, kept for the call); the
     contraction reported in info[5] is then at least ``dev_factor`` times the rms of D - 1
-    (solver.CHORD_DEVIATION_FACTOR).
+    (solver.CHORD_DEVIATION_FACTOR). ``d_given`` (n,) or empty: that D given instead of computed (no fields or
+    assembly; solver.CHORD_ROW_SCALE_MOVED).
 
     Returns, with the full linearisation (A, rhs, prim, phi, phia, phib, E, F, R) of the current (p, th) in the
     arrays (on convergence with ``need_jac`` False only the fields F and the residual R): 0 converged (the step just applied was <= tol), 1 a factorisation of A is needed, 2 non-finite
@@ -967,6 +988,15 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
             info[2] = residual(p, th, F, nb, nz, ds, dz, um, inv_dt, rt_old, p_amb, sealed, R, ud)
             info[3] = fb_residual(p, th, R, J0, Jt0, indptr, indices, fixed, p_fix, p_cav, p0, r0, cavitation,
                                   rhs, prim, phi, phia, phib, use_min)
+            if d_given.shape[0] == n:
+                # a given row scaling (solver.CHORD_ROW_SCALE_MOVED), reported as the computed one is
+                ss = 0.0
+                for kk in range(n):
+                    k = _U(kk)
+                    dscale[k] = d_given[k]
+                    ss += (d_given[k] - 1.0) ** 2
+                use_d = True
+                d_dev = math.sqrt(ss / n)
         else:
             if not _full_linearisation(p, th, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_star,
                                        lub, F, nb, pos, nz, ds, dz, um, rt_old, p_amb, sealed, R, J, Jt, indptr,
@@ -1715,6 +1745,27 @@ def chord_solve_transposed(X, k, cells, dap, dat, minv, slot, PT, Fp, Fi, Fd, Fv
                     s += minv[j, i] * Y[j, c]
                 X[ci, c] -= s
     _lu_solve_columns_transposed(Fp, Fi, Fd, Fv, perm, X)
+
+
+@njit(cache=True)
+def adjoint_start_scale(W, A, pos, prim_p, diag_prev, prim_prev, scale):
+    """Rescale the previous adjoint W (n, m) for the start of this one: row k by ``diag_prev[k] / A_kk`` (the
+    reduced matrix's diagonal at the last tangent's state over this one's) where the choice of unknown is the same
+    and the ratio is in [1/4, 4]; then store this state's diagonal and choices in diag_prev, prim_prev. Why: to
+    first order the film's conductances change between nearby trial states as a scaling of each cell's row,
+    A1 = D A, so A1^T W = G gives W = D^-1 W_prev; measured on the benchmark orbit the refinement's initial
+    residual from the scaled W is 6.6e-3 of G (median) against 5.2e-2 unscaled. ``scale`` False: store only."""
+    n, m = W.shape
+    for kk in range(n):
+        k = _U(kk)
+        d = A[_U(pos[k, 0])]
+        if scale and prim_p[k] == prim_prev[k] and d != 0.0:
+            ratio = diag_prev[k] / d
+            if ratio > 0.25 and ratio < 4.0:
+                for c in range(m):
+                    W[k, c] *= ratio
+        diag_prev[k] = d
+        prim_prev[k] = prim_p[k]
 
 
 @njit(cache=True)

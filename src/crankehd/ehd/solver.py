@@ -125,6 +125,22 @@ CHORD_DEVIATION_FACTOR = 3.0
 #: both ways, with-tangent calls 2.73 ms); tangent error against a fresh factorisation 2.7e-8 -> 1.2e-8 on the
 #: orbit, 1.7e-8 -> 4.2e-8 on the replay (the REFINE_TOL rule is unchanged)
 ADJOINT_ROW_SCALE = True
+#: the tangent's adjoint starts from the previous one with its rows rescaled by the ratio of the reduced matrix's
+#: diagonal there to here (:func:`film.adjoint_start_scale`: a row scaling A1 = D A gives W = D^-1 W_prev; ~3 us).
+#: Measured on the benchmark orbit (trials 1-2): initial residual 5.2e-2 -> 6.6e-3 of G (median), evaluates
+#: needing 3 sweeps 165 -> 87 of 380, refinement sweeps per evaluate 1.93 -> 1.75; no effect on the coupled
+#: replay (its tangent calls refactorise)
+ADJOINT_START_SCALE = True
+#: the Newton's chord steps solve with ``D A0``, D the adjoint's row scaling (ADJOINT_ROW_SCALE) of the same
+#: factorisation at the last tangent's converged state moved with the rigid gap to this state
+#: (:func:`film.chord_row_scale_moved`, ~3 us instead of CHORD_ROW_SCALE's fields and assembly, ~35 us); the
+#: contraction handed to the tangent's refresh rule is at least CHORD_DEVIATION_FACTOR times the rms of D - 1,
+#: as with CHORD_ROW_SCALE. Measured on the benchmark orbit with the tangent (lead, CPU time, alternating, load
+#: ~1.5 from two other jobs): Newton iterations per evaluate 5.67 -> 4.79, sweeps 1.75 -> 1.69, factorisations
+#: 0.40 -> 0.41, median 1.69-1.73 -> 1.44-1.65 ms. (Without the deviation rule: 5.05 iterations but 2.17 sweeps,
+#: 0.33 factorisations, no faster.) The coupled replay is unchanged (6.04 iterations either way): the moved D
+#: needs a tangent on the same factorisation, and there the tangent calls are few and refactorise
+CHORD_ROW_SCALE_MOVED = True
 #: sparse LU of the reduced matrix: "numba" (fixed-pattern static-pivot LU of :mod:`crankehd.ehd.linalg`, SuperLU
 #: fallback on a bad pivot) or "superlu" (SciPy's SuperLU, ordering and symbolic analysis at every factorisation)
 LINEAR_SOLVERS = ("numba", "superlu")
@@ -275,6 +291,9 @@ class _Film:
         self._q_owner = None
         self._refine_info = np.zeros(1)
         self._adjoint_prev = None                  # the last tangent's adjoint: the next one starts from it
+        self._chord_d_owner = None                 # the factorisation of the row scaling _chord_d_state
+        self._adj_diag_prev = None                 # ... and its state's reduced diagonal, choices of unknown
+        self._adj_diag_fresh = False               # (already updated by this evaluate's start scaling)
         self._tangent_work = None                  # work arrays of tangent()
         prof = bearing.profile_array()
         if self.sealed:
@@ -410,6 +429,10 @@ class _Film:
         empty = np.empty(0)
         sym = self.lin.sym
         it, reuse, linearised = 1, lu is not None, False
+        d_moved = empty     # the chord's row scaling moved from the last tangent on this factorisation
+        if CHORD_ROW_SCALE_MOVED and lu is not None and lu is self._chord_d_owner:
+            d_moved = self._chord_d_moved
+            K.chord_row_scale_moved(*self._chord_d_state, ctx["hr"], ctx["fixed"], d_moved)
         while True:
             if lu is not None:
                 Fv, (J0, Jt0, ap0, at0) = lu.F, lu.chord
@@ -428,8 +451,9 @@ class _Film:
                 self.phi, self.phia, self.phib, ctx.get("use_min", False), self.E, self.dp, self.dth, info,
                 ctx.get("need_jac", True) or self.Cd is not None, self.sfw, ctx["ud"], ERROR_TOL, ap0, at0,
                 SMW_TOL, self.smw_slot, self.smw_cached, self.smw_PT, self.smw_count,
-                CHORD_ROW_SCALE, CHORD_DEVIATION_FACTOR)
+                CHORD_ROW_SCALE, CHORD_DEVIATION_FACTOR, d_moved)
             linearised = True
+            d_moved = empty     # (a refactorisation follows: the scaling belonged to the old one)
             it = int(info[0])
             if status == 0:
                 self.lu_exact = info[4] == 0.0
@@ -751,6 +775,12 @@ class _Film:
                 lu = self._exact_factor(ctx)
             W = _lu_solve_transposed(lu, G)
         self._adjoint_prev = W
+        if ADJOINT_START_SCALE:     # this state's diagonal for the next start (stored by the scaling if it ran)
+            if self._adj_diag_prev is None:
+                self._adj_diag_prev = (np.empty(self.n), np.empty(self.n, dtype=np.bool_))
+            if not self._adj_diag_fresh:
+                K.adjoint_start_scale(W, self.A, self.pos, self.prim, *self._adj_diag_prev, False)
+        self._adj_diag_fresh = False
         return W
 
     def _adjoint_compiled(self, ctx, lu, G, prev):
@@ -763,6 +793,9 @@ class _Film:
         start = prev is not None and prev.shape == G.shape
         # refined in place: on failure the caller solves afresh and replaces it (a copy cost ~10 us in situ)
         W = prev if start else np.empty_like(G)
+        if start and ADJOINT_START_SCALE and self._adj_diag_prev is not None:
+            K.adjoint_start_scale(W, self.A, self.pos, self.prim, *self._adj_diag_prev, True)
+            self._adj_diag_fresh = True
         sym = self.lin.sym
         info = self._refine_info
         J0, Jt0, ap0, at0 = lu.chord
@@ -806,6 +839,13 @@ class _Film:
             return dinv
         J0, Jt0, ap0, at0 = lu.chord
         K.chord_row_scale_inverse(self.J, self.Jt, J0, Jt0, ap0, at0, self.pos, ctx["fixed"], d, dinv)
+        # kept with its state (D, film thickness, rigid gap, choices of unknown) for CHORD_ROW_SCALE_MOVED
+        if self._chord_d_owner is None:
+            self._chord_d_state = (np.empty(n), np.empty(n), np.empty(n), np.empty(n, dtype=np.bool_))
+            self._chord_d_moved = np.empty(n)
+        self._chord_d_owner = lu
+        for dst, src in zip(self._chord_d_state, (d, self.F[K.F_H], ctx["hr"], self.prim)):
+            dst[:] = src
         return dinv
 
     def _adjoint_python(self, solve_t, G, prev):

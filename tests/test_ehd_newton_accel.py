@@ -59,7 +59,8 @@ def run_orbit(tangent, solver=False, steps=STEPS, evaluated=EVALUATED):
 
 
 @pytest.mark.parametrize("name, on, off, tangent", [
-    ("row scaling", {"CHORD_ROW_SCALE": True}, {"CHORD_ROW_SCALE": False}, True),
+    ("row scaling", {"CHORD_ROW_SCALE": True, "CHORD_ROW_SCALE_MOVED": False},
+     {"CHORD_ROW_SCALE": False, "CHORD_ROW_SCALE_MOVED": False}, True),
     ("moved row scaling", {"CHORD_ROW_SCALE_MOVED": True}, {"CHORD_ROW_SCALE_MOVED": False}, True),
 ])
 def test_acceleration_keeps_the_answers_and_saves_iterations(monkeypatch, name, on, off, tangent):

@@ -292,6 +292,8 @@ class _Film:
         self._refine_info = np.zeros(1)
         self._adjoint_prev = None                  # the last tangent's adjoint: the next one starts from it
         self._chord_d_owner = None                 # the factorisation of the row scaling _chord_d_state
+        self._ones = np.ones(nt * nz)
+        self._ones.flags.writeable = False
         self._adj_diag_prev = None                 # ... and its state's reduced diagonal, choices of unknown
         self._adj_diag_fresh = False               # (already updated by this evaluate's start scaling)
         self._tangent_work = None                  # work arrays of tangent()
@@ -774,6 +776,9 @@ class _Film:
             if not self.lu_exact:
                 lu = self._exact_factor(ctx)
             W = _lu_solve_transposed(lu, G)
+            if isinstance(lu, FixedPatternLU):
+                # the factorisation is this state's (or the last Newton iterate's): its row scaling is 1
+                self._keep_row_scale(ctx, lu, self._ones)
         self._adjoint_prev = W
         if ADJOINT_START_SCALE:     # this state's diagonal for the next start (stored by the scaling if it ran)
             if self._adj_diag_prev is None:
@@ -839,14 +844,21 @@ class _Film:
             return dinv
         J0, Jt0, ap0, at0 = lu.chord
         K.chord_row_scale_inverse(self.J, self.Jt, J0, Jt0, ap0, at0, self.pos, ctx["fixed"], d, dinv)
-        # kept with its state (D, film thickness, rigid gap, choices of unknown) for CHORD_ROW_SCALE_MOVED
+        self._keep_row_scale(ctx, lu, d)
+        return dinv
+
+    def _keep_row_scale(self, ctx, lu, d):
+        """Keep the row scaling d (n,) of the factorisation lu at this converged state, with the state (film
+        thickness, rigid gap, choices of unknown), for the next evaluate's chord steps (CHORD_ROW_SCALE_MOVED)."""
+        if not CHORD_ROW_SCALE_MOVED:
+            return
+        n = self.n
         if self._chord_d_owner is None:
             self._chord_d_state = (np.empty(n), np.empty(n), np.empty(n), np.empty(n, dtype=np.bool_))
             self._chord_d_moved = np.empty(n)
         self._chord_d_owner = lu
         for dst, src in zip(self._chord_d_state, (d, self.F[K.F_H], ctx["hr"], self.prim)):
             dst[:] = src
-        return dinv
 
     def _adjoint_python(self, solve_t, G, prev):
         """The refinement of :meth:`_adjoint` with a SuperLU chord factorisation (solve_t: X -> LU^-T X)."""

@@ -223,3 +223,36 @@ def test_transposed_single_column_all_grids_match_superlu(nt, nz, sealed):
     b = rng.normal(size=n)
     At = sp.csc_matrix((vals, indices, indptr), shape=(n, n)).T.tocsc()
     assert rel_err(lu.solve_transposed(b), spla.splu(At, permc_spec="MMD_AT_PLUS_A").solve(b)) < 1e-10
+
+
+@pytest.fixture(scope="module")
+def film_matrix():
+    """A reduced FBNS matrix of the 90x24 grooved bearing at e/c = 0.95 (cavitated) and its fixed-pattern LU."""
+    s = FilmSolver(_grooved(), Lubricant(viscosity=9.6e-3, density=850.0))
+    for eps in (0.3, 0.8, 0.95):
+        s.evaluate(0.0, -eps * C, 0.0, -0.02, OMEGA, dt=1e-4)
+        s.commit()
+    film = s._film
+    assert np.any(~film.prim)
+    lu = film.lin.factorize(film.A)
+    assert isinstance(lu, LA.FixedPatternLU)
+    return sp.csc_matrix((film.A.copy(), film.indices, film.indptr), shape=(film.n, film.n)), lu
+
+
+@pytest.mark.parametrize("m", [1, 2, 3, 4, 5, 6, 7, 9])
+def test_forward_column_blocks_match_scipy(film_matrix, m):
+    """linalg._lu_solve_columns (register blocks of 4, 2, 1 columns up to COLUMN_BLOCK_MAX, the generic loop
+    beyond) on a film matrix against SciPy's sparse direct solve (scipy.sparse.linalg.spsolve, SuperLU), and
+    each column bit-identical to its solve alone (the blocking must not change the rounding)."""
+    A, lu = film_matrix
+    s = lu.sym
+    rng = np.random.default_rng(m)
+    B = rng.normal(size=(A.shape[0], m))
+    X = B.copy()
+    LA._lu_solve_columns(s.Fp, s.Fi, s.Fd, lu.F, s.perm, X)
+    ref = spla.spsolve(A, B).reshape(X.shape)
+    assert rel_err(X, ref) < 1e-10
+    for c in range(m):
+        x1 = B[:, c:c + 1].copy()
+        LA._lu_solve_columns(s.Fp, s.Fi, s.Fd, lu.F, s.perm, x1)
+        assert np.array_equal(x1[:, 0], X[:, c])

@@ -400,10 +400,131 @@ def _lu_solve_inplace(Fp, Fi, Fd, F, perm, b, y):
 
 
 @njit(cache=True)
+def _lu_solve_block1(Fp, Fi, Fd, F, perm, B, c0):
+    """Column c0 of :func:`_lu_solve_columns`' B solved alone, in its operation order (bit-identical)."""
+    n = B.shape[0]
+    y = np.empty(n)
+    for j in range(n):
+        y[_U(j)] = B[_U(perm[_U(j)]), c0]
+    for j in range(n):
+        a0 = y[_U(j)]
+        for p in range(Fd[_U(j)] + 1, Fp[_U(j + 1)]):
+            q = _U(p)
+            y[_U(Fi[q])] -= F[q] * a0
+    for j in range(n - 1, -1, -1):
+        uj = _U(j)
+        a0 = y[uj] * (1.0 / F[_U(Fd[uj])])
+        y[uj] = a0
+        for p in range(Fp[uj], Fd[uj]):
+            q = _U(p)
+            y[_U(Fi[q])] -= F[q] * a0
+    for j in range(n):
+        B[_U(perm[_U(j)]), c0] = y[_U(j)]
+
+
+@njit(cache=True)
+def _lu_solve_block2(Fp, Fi, Fd, F, perm, B, c0):
+    """Columns c0, c0 + 1 of :func:`_lu_solve_columns`' B, the pivot column's values in registers."""
+    n = B.shape[0]
+    Y = np.empty((n, 2))
+    for j in range(n):
+        pj = _U(perm[_U(j)])
+        Y[_U(j), 0] = B[pj, c0]
+        Y[_U(j), 1] = B[pj, c0 + 1]
+    for j in range(n):
+        uj = _U(j)
+        a0, a1 = Y[uj, 0], Y[uj, 1]
+        for p in range(Fd[uj] + 1, Fp[_U(j + 1)]):
+            q = _U(p)
+            i = _U(Fi[q])
+            f = F[q]
+            Y[i, 0] -= f * a0
+            Y[i, 1] -= f * a1
+    for j in range(n - 1, -1, -1):
+        uj = _U(j)
+        inv = 1.0 / F[_U(Fd[uj])]
+        a0, a1 = Y[uj, 0] * inv, Y[uj, 1] * inv
+        Y[uj, 0], Y[uj, 1] = a0, a1
+        for p in range(Fp[uj], Fd[uj]):
+            q = _U(p)
+            i = _U(Fi[q])
+            f = F[q]
+            Y[i, 0] -= f * a0
+            Y[i, 1] -= f * a1
+    for j in range(n):
+        pj = _U(perm[_U(j)])
+        B[pj, c0] = Y[_U(j), 0]
+        B[pj, c0 + 1] = Y[_U(j), 1]
+
+
+@njit(cache=True)
+def _lu_solve_block4(Fp, Fi, Fd, F, perm, B, c0):
+    """Columns c0 .. c0 + 3 of :func:`_lu_solve_columns`' B, the pivot column's values in registers."""
+    n = B.shape[0]
+    Y = np.empty((n, 4))
+    for j in range(n):
+        pj = _U(perm[_U(j)])
+        for c in range(4):
+            Y[_U(j), _U(c)] = B[pj, c0 + c]
+    for j in range(n):
+        uj = _U(j)
+        a0, a1, a2, a3 = Y[uj, 0], Y[uj, 1], Y[uj, 2], Y[uj, 3]
+        for p in range(Fd[uj] + 1, Fp[_U(j + 1)]):
+            q = _U(p)
+            i = _U(Fi[q])
+            f = F[q]
+            Y[i, 0] -= f * a0
+            Y[i, 1] -= f * a1
+            Y[i, 2] -= f * a2
+            Y[i, 3] -= f * a3
+    for j in range(n - 1, -1, -1):
+        uj = _U(j)
+        inv = 1.0 / F[_U(Fd[uj])]
+        a0, a1, a2, a3 = Y[uj, 0] * inv, Y[uj, 1] * inv, Y[uj, 2] * inv, Y[uj, 3] * inv
+        Y[uj, 0], Y[uj, 1], Y[uj, 2], Y[uj, 3] = a0, a1, a2, a3
+        for p in range(Fp[uj], Fd[uj]):
+            q = _U(p)
+            i = _U(Fi[q])
+            f = F[q]
+            Y[i, 0] -= f * a0
+            Y[i, 1] -= f * a1
+            Y[i, 2] -= f * a2
+            Y[i, 3] -= f * a3
+    for j in range(n):
+        pj = _U(perm[_U(j)])
+        for c in range(4):
+            B[pj, c0 + c] = Y[_U(j), _U(c)]
+
+
+#: :func:`_lu_solve_columns` solves up to this many columns in register blocks of 4, 2, 1 (each factor entry read
+#: once per block); more in one pass of the generic loop, which the compiler vectorises over the columns. Measured
+#: at 90x24 on an orbit factor (L2 evicted between calls, CPU-time medians of 7 x 40 interleaved calls), generic
+#: -> blocks: m = 2 132 -> 62 us, 4 131 -> 98, 6 198 -> 155; but 8 158 -> 207, 12 195 -> 273 (min). The low-rank
+#: corrections' columns come in axially symmetric pairs: on the benchmark orbit m = 2 in 2/3 of the calls (0.94
+#: calls per evaluate in trial 0, m up to 12; 0.1-0.16 in trials 1-2). In situ (benchmark orbit, solvers taking
+#: turns of 10 steps, 3-4 orbits, bit-identical results): paired per-evaluate CPU median trial 0 -38..-122 us,
+#: trials 1-2 -5..-34 us (mean -11..-49 us; an identical copy of the old code measured -4 us, the noise floor).
+COLUMN_BLOCK_MAX = 6
+
+
+@njit(cache=True)
 def _lu_solve_columns(Fp, Fi, Fd, F, perm, B):
     """:func:`_lu_solve_inplace` for all columns of the C-ordered (n, m) array B at once (overwritten by the
-    solution): each factor entry is read once for all m right-hand sides."""
+    solution): each factor entry is read once per block of columns (see :data:`COLUMN_BLOCK_MAX`). Every column
+    takes the same operations in each path (multiplication by the pivot's inverse), so the result does not depend
+    on the blocking (bit-identical)."""
     n, m = B.shape
+    if m <= COLUMN_BLOCK_MAX:
+        c0 = 0
+        while m - c0 >= 4:
+            _lu_solve_block4(Fp, Fi, Fd, F, perm, B, c0)
+            c0 += 4
+        if m - c0 >= 2:
+            _lu_solve_block2(Fp, Fi, Fd, F, perm, B, c0)
+            c0 += 2
+        if m - c0 == 1:
+            _lu_solve_block1(Fp, Fi, Fd, F, perm, B, c0)
+        return
     Y = np.empty((n, m))
     for j in range(n):
         for c in range(m):

@@ -115,13 +115,15 @@ def solver_kernels():
     K.assemble(p, th, f.F, K.D_P, True, f.nb, f.pos, *flow, f.R, f.J, f.Jt, ctx["ud"])
     K.fb_reduce(p, th, f.R, f.J, f.Jt, *fb, f.A, f.rhs, f.prim, f.phi, f.phia, f.phib, False, f.E)
     LA._numeric_lu(sym.Fp, sym.Fi, sym.Fd, sym.sn_end, sym.amap, f.A, LA.PIVOT_TOL, Fv, xw, tmp)
+    FvT = np.empty_like(Fv)
+    LA._transposed_values(Fv, sym.tmap, FvT)
     y, work = f.rhs.copy(), np.empty(f.n)
     G = np.random.default_rng(0).normal(size=(f.n, 4))
     B, out = G.copy(), np.empty_like(G)
 
     def solve():
         y[:] = f.rhs
-        LA._lu_solve_inplace(sym.Fp, sym.Fi, sym.Fd, Fv, sym.perm, y, work)
+        LA._lu_solve_rows1(sym.Fp, sym.Fi, sym.Fd, FvT, sym.perm, y, work)
 
     def solve_t4():
         B[:] = G
@@ -147,6 +149,7 @@ def solver_kernels():
         ("numeric LU factorisation", lambda: LA._numeric_lu(sym.Fp, sym.Fi, sym.Fd, sym.sn_end, sym.amap, f.A,
                                                             LA.PIVOT_TOL, Fv, xw, tmp)),
         ("triangular solve (1 column)", solve),
+        ("transposed factor layout (F[tmap])", lambda: LA._transposed_values(Fv, sym.tmap, FvT)),
         ("transposed solve (1 column)", solve_t1),
         ("transposed solve (4 columns)", solve_t4),
         ("transposed residual (4 columns)", lambda: LA.transposed_residual(f.indptr, f.indices, f.A, G, G, out)),

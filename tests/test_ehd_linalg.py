@@ -239,20 +239,44 @@ def film_matrix():
     return sp.csc_matrix((film.A.copy(), film.indices, film.indptr), shape=(film.n, film.n)), lu
 
 
+def test_transposed_layout_map(film_matrix):
+    """Symbolic.tmap is an involution and FT = F[tmap] holds each factor entry (i, j) at the slot of (j, i)."""
+    _, lu = film_matrix
+    s = lu.sym
+    q = np.arange(s.nnz_factor)
+    assert np.array_equal(s.tmap[s.tmap], q)
+    col = np.repeat(np.arange(s.n), np.diff(s.Fp))
+    assert np.array_equal(s.Fi[s.tmap], col) and np.array_equal(col[s.tmap], s.Fi)
+    assert np.array_equal(lu.FT, lu.F[s.tmap])
+
+
 @pytest.mark.parametrize("m", [1, 2, 3, 4, 5, 6, 7, 9])
-def test_forward_column_blocks_match_scipy(film_matrix, m):
-    """linalg._lu_solve_columns (register blocks of 4, 2, 1 columns up to COLUMN_BLOCK_MAX, the generic loop
-    beyond) on a film matrix against SciPy's sparse direct solve (scipy.sparse.linalg.spsolve, SuperLU), and
-    each column bit-identical to its solve alone (the blocking must not change the rounding)."""
+def test_forward_row_solves_match_scipy(film_matrix, m):
+    """linalg._lu_solve_rows (gather form on the transposed layout FT, register blocks of 4, 2, 1 columns) and the
+    1-column _lu_solve_rows1 on a film matrix against SciPy's sparse direct solve (scipy.sparse.linalg.spsolve,
+    SuperLU)."""
     A, lu = film_matrix
     s = lu.sym
     rng = np.random.default_rng(m)
     B = rng.normal(size=(A.shape[0], m))
     X = B.copy()
-    LA._lu_solve_columns(s.Fp, s.Fi, s.Fd, lu.F, s.perm, X)
+    LA._lu_solve_rows(s.Fp, s.Fi, s.Fd, lu.FT, s.perm, X)
     ref = spla.spsolve(A, B).reshape(X.shape)
     assert rel_err(X, ref) < 1e-10
-    for c in range(m):
-        x1 = B[:, c:c + 1].copy()
-        LA._lu_solve_columns(s.Fp, s.Fi, s.Fd, lu.F, s.perm, x1)
-        assert np.array_equal(x1[:, 0], X[:, c])
+    x = B[:, 0].copy()
+    LA._lu_solve_rows1(s.Fp, s.Fi, s.Fd, lu.FT, s.perm, x, np.empty(s.n))
+    assert rel_err(x, ref[:, 0]) < 1e-10
+    assert np.abs(x - X[:, 0]).max() <= 1e-14 * np.abs(ref[:, 0]).max()   # the same sums, other rounding
+
+
+@pytest.mark.parametrize("nt,nz,sealed", GRIDS)
+def test_forward_single_column_all_grids_match_superlu(nt, nz, sealed):
+    """The 1-column forward solve (four partial sums per dot product, with the remainder loop for rows shorter
+    than 4) against SciPy's SuperLU, on every grid (short and long factor rows)."""
+    indptr, indices, _, _ = K.build_pattern(nt, nz, sealed)
+    rng = np.random.default_rng(11 * nt + nz)
+    vals, _ = dominant_values(indptr, indices, rng)
+    n = nt * nz
+    lu = LA.FixedPatternSolver(nt, nz, sealed, indptr, indices).factorize(vals)
+    b = rng.normal(size=n)
+    assert rel_err(lu.solve(b), superlu_solve(vals, indices, indptr, b)) < 1e-10

@@ -193,7 +193,7 @@ def test_low_rank_correction_solves_the_changed_matrix():
     film._smw_reset(lu)
     sym = film.lin.sym
     assert K.low_rank_correct(y, k, cells, dap, dat, J0, Jt0, film.indptr, film.indices, ctx["fixed"], sym.Fp,
-                              sym.Fi, sym.Fd, lu.F, sym.perm, film.smw_slot, film.smw_cached, film.smw_PT,
+                              sym.Fi, sym.Fd, lu.FT, sym.perm, film.smw_slot, film.smw_cached, film.smw_PT,
                               film.smw_count, ap0, at0, ctx["p0"] / ctx["r0"], 1.0 / ctx["r0"])
     ref = spla.spsolve(A1.tocsc(), b)
     assert np.abs(y - ref).max() <= 1e-10 * np.abs(ref).max()
@@ -292,7 +292,7 @@ def test_chord_columns_correct_the_transposed_solve():
                            S.SMW_TOL, cells, dap, dat)
     y = lu.solve(rng.normal(size=film.n))
     assert K.low_rank_correct(y, k3, cells, dap, dat, J0, Jt0, film.indptr, film.indices, ctx["fixed"], sym.Fp,
-                              sym.Fi, sym.Fd, lu.F, sym.perm, film.smw_slot, film.smw_cached, film.smw_PT,
+                              sym.Fi, sym.Fd, lu.FT, sym.perm, film.smw_slot, film.smw_cached, film.smw_PT,
                               film.smw_count, ap0, at0, ctx["p0"] / ctx["r0"], 1.0 / ctx["r0"])
     cached_before = int(film.smw_count[0])
     assert k3 == 3 and cached_before == 3
@@ -300,7 +300,7 @@ def test_chord_columns_correct_the_transposed_solve():
     minv = np.empty((S.SMW_MAX_CELLS, S.SMW_MAX_CELLS))
     k = K.chord_correction_transposed(film.prim, film.phia, film.phib, ctx["fixed"], True, ctx["p0"], ctx["r0"],
                                       ap0, at0, S.SMW_TOL, J0, Jt0, film.indptr, film.indices, sym.Fp, sym.Fi,
-                                      sym.Fd, lu.F, sym.perm, film.smw_slot, film.smw_cached, film.smw_PT,
+                                      sym.Fd, lu.FT, sym.perm, film.smw_slot, film.smw_cached, film.smw_PT,
                                       film.smw_count, cells, dap, dat, minv)
     assert k == 6 and set(cells[:k]) == set(chosen) and film.smw_count[0] > cached_before
     for m in (4, 3):

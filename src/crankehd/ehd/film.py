@@ -50,7 +50,7 @@ from numba import njit
 # --- physics kernels of the companion modules (contract in briefs/ehd_physics.md) ---------------------------------
 from .contact import F52_TABLE_END, asperity_pressure
 from .lubricant import density_kernel, density_value, viscosity_kernel, viscosity_value
-from .linalg import _U, _lu_solve_columns, _lu_solve_columns_transposed, _lu_solve_inplace, transposed_residual
+from .linalg import _U, _lu_solve_columns_transposed, _lu_solve_rows, _lu_solve_rows1, transposed_residual
 from .roughness import (pressure_flow_factor, pressure_flow_factor_flat_above, pressure_flow_factor_value,
                         shear_flow_factor, shear_stress_factor_values, shear_stress_factors)
 
@@ -615,7 +615,7 @@ def _dense_solve(M, b):
 
 
 @njit(cache=True)
-def low_rank_correct(y, k, cells, dap, dat, J0, Jt0, indptr, indices, fixed, Fp, Fi, Fd, Fv, perm, slot, cached,
+def low_rank_correct(y, k, cells, dap, dat, J0, Jt0, indptr, indices, fixed, Fp, Fi, Fd, FvT, perm, slot, cached,
                      PT, count, ap0, at0, sp, st):
     """Turn y = A0^-1 b into A1^-1 b, where A1 = A0 + U V^T differs from the factorised A0 in the k columns
     ``cells`` (column c changes by ``J0[:, c] dap + Jt0[:, c] dat``, feed rows excepted): Sherman-Morrison-Woodbury,
@@ -626,7 +626,8 @@ def low_rank_correct(y, k, cells, dap, dat, J0, Jt0, indptr, indices, fixed, Fp,
     so ``ap0 P_c + at0 T_c = e_c``; the one whose coefficient is the larger (relative to ``sp = p0/r0``, ``st =
     1/r0``: ap0 in a full-film cell, at0 in a cavitated one) follows from the other's solve without
     cancellation (measured at 90x24 on the benchmark orbit: ~2 new cells per evaluate, each was two solves).
-    Returns False, y unchanged, if the cache would overflow or the small matrix is singular."""
+    ``FvT``: the factor of A0 in the transposed layout (:attr:`linalg.FixedPatternLU.FT`). Returns False, y
+    unchanged, if the cache would overflow or the small matrix is singular."""
     n = y.shape[0]
     new = 0
     for j in range(k):
@@ -647,7 +648,7 @@ def low_rank_correct(y, k, cells, dap, dat, J0, Jt0, indptr, indices, fixed, Fp,
                 if not fixed[r]:
                     B[r, m] = Jt0[e] if solve_t else J0[e]
             m += 1
-        _lu_solve_columns(Fp, Fi, Fd, Fv, perm, B)
+        _lu_solve_rows(Fp, Fi, Fd, FvT, perm, B)
         m = 0
         for j in range(k):
             c = cells[j]
@@ -905,7 +906,7 @@ def chord_row_scale_inverse(J, Jt, J0, Jt0, ap0, at0, pos, fixed, d, dinv):
 
 @njit(cache=True)
 def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, chord_rate, step_growth,
-                     step_floor, linearised, Fp, Fi, Fd, Fv, perm, y, J0, Jt0,
+                     step_floor, linearised, Fp, Fi, Fd, FvT, perm, y, J0, Jt0,
                      hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_star, lub, F,
                      nb, pos, nz, ds, dz, um, rt_old, p_amb, sealed, R, J, Jt,
                      indptr, indices, fixed, p_fix, p_cav, p0, r0, cavitation, A, rhs, prim, phi, phia, phib,
@@ -913,7 +914,8 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
                      count, row_scale, dev_factor):
     """The film solver's Newton-FBNS loop in its full-step phase, in one compiled call (see solver._Film.solve).
 
-    Iterates from iteration ``it`` with the fixed-pattern LU (Fp, Fi, Fd, Fv, perm) of a reduced matrix and the
+    Iterates from iteration ``it`` with the fixed-pattern LU (Fp, Fi, Fd, perm; FvT its values in the transposed
+    layout of the forward solves, :attr:`linalg.FixedPatternLU.FT`, empty = none yet) of a reduced matrix and the
     linearisation it was made from (J0, Jt0: mass-balance Jacobians; ap0, at0: column coefficients of
     :func:`fb_coefficients`, empty = no low-rank correction). ``reuse`` False: that LU is of the current
     linearisation (``linearised`` True: the arrays hold it). A chord iteration (``reuse``) keeps the mass-balance
@@ -937,7 +939,7 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
     """
     n = p.shape[0]
     work = np.empty(n)
-    have_lu = Fv.shape[0] > 0
+    have_lu = FvT.shape[0] > 0
     stepped = False     # a step of this call precedes: ``last`` is then a real step size for the contraction
     clipped = False     # the last step was projected onto p >= p_cav, 0 <= theta <= 1 in some cell
     grace = False       # the one non-contracting chord step after a projected one was taken
@@ -997,7 +999,7 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
                 k = _U(kk)
                 if not fixed[k]:
                     y[k] -= (1.0 / dscale[k] - 1.0) * R[k] / r0
-        _lu_solve_inplace(Fp, Fi, Fd, Fv, perm, y, work)
+        _lu_solve_rows1(Fp, Fi, Fd, FvT, perm, y, work)
         if reuse and ap0.shape[0] > 0:
             # a chord step: the columns of cells that crossed the cavitation boundary since the factorisation are
             # corrected exactly (low rank); with more of them than the cache holds the step stays a plain chord
@@ -1005,7 +1007,7 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
             nchg = changed_columns(prim, phia, phib, fixed, cavitation, p0, r0, ap0, at0, smw_tol, cells, dap_w,
                                    dat_w)
             if nchg > 0:
-                low_rank_correct(y, nchg, cells, dap_w, dat_w, J0, Jt0, indptr, indices, fixed, Fp, Fi, Fd, Fv,
+                low_rank_correct(y, nchg, cells, dap_w, dat_w, J0, Jt0, indptr, indices, fixed, Fp, Fi, Fd, FvT,
                                  perm, slot, cached, PT, count, ap0, at0, p0 / r0, 1.0 / r0)
         recover_step(y, prim, phi, phia, phib, fixed, cavitation, p0, dp, dth)
         ldp = 0.0
@@ -1579,14 +1581,15 @@ def adjoint_refine(W, G, start, indptr, indices, A, k, cells, urow, uval, minv, 
 
 @njit(cache=True)
 def chord_correction_transposed(prim_p, phia, phib, fixed, cavitation, p0, r0, ap0, at0, smw_tol, J0, Jt0, indptr,
-                                indices, Fp, Fi, Fd, Fv, perm, slot, cached, PT, count, cells, dap, dat, minv):
+                                indices, Fp, Fi, Fd, FvT, perm, slot, cached, PT, count, cells, dap, dat, minv):
     """Set up the low-rank correction of transposed solves with the chord factorisation LU0 of A0 from the chord
     steps' own columns (those of :func:`low_rank_correct`): with A1 = A0 + U V^T (V the unit vectors of the k
     changed cells, U their column changes, Z = A0^-1 U, M = I + V^T Z), ``A1^-1 = (I - Z M^-1 V^T) A0^-1`` (Hager
     1989, SIAM Review 31), so ``A1^-T = A0^-T (I - V M^-T Z^T)``: the right-hand side is corrected in the k rows
     of the changed cells before one plain transposed solve. Z's columns ``dap_j P_j + dat_j T_j`` come from the
     chord steps' cache (PT, slot, cached, ``count[0]``, owned by the same factorisation; measured on the benchmark
-    orbit: every changed cell of the converged state was in it), missing cells are solved and added as there.
+    orbit: every changed cell of the converged state was in it), missing cells are solved and added as there
+    (FvT: the factor in the transposed layout of the forward solves, :attr:`linalg.FixedPatternLU.FT`).
     Fills cells, dap, dat (k,) and minv (k, k) = M^-1. Returns k (0: nothing changed); -1 when more than
     ``cells`` holds changed or ``|det M| < 1e-12`` (the caller factorises); -2 when the cache cannot hold the
     missing cells (the caller corrects otherwise)."""
@@ -1615,7 +1618,7 @@ def chord_correction_transposed(prim_p, phia, phib, fixed, cavitation, p0, r0, a
                 if not fixed[r]:
                     B[r, m] = Jt0[e] if solve_t else J0[e]
             m += 1
-        _lu_solve_columns(Fp, Fi, Fd, Fv, perm, B)
+        _lu_solve_rows(Fp, Fi, Fd, FvT, perm, B)
         m = 0
         for j in range(k):
             c = cells[j]

@@ -17,7 +17,10 @@ periodic in the circumferential direction, axial-fastest numbering ``k = i * nz 
   symmetric matrix factorised without pivoting, pattern(L) = pattern(U^T) = that Cholesky pattern.
 
 The numeric refactorisation (:func:`_numeric_lu`, left-looking, Davis 2006 ch. 6 without the pivot search) and
-the triangular solves are ``@njit(cache=True)`` kernels taking the CSC values array.
+the triangular solves are ``@njit(cache=True)`` kernels taking the CSC values array. Both solves run in gather
+(dot-product) form over the same index arrays: the transposed solves with the factor values F, the forward solves
+with their transposed layout FT = F[tmap] (:attr:`Symbolic.tmap`; by the structural symmetry the rows of L have
+the pattern of the columns of U and vice versa, so FT holds L's rows in U's column slots and U's rows in L's).
 
 Pivoting is static (diagonal pivots in the nested-dissection order). Each pivot is checked against its column:
 if ``|u_jj| < PIVOT_TOL * max_i |l~_ij|`` (the entries of the column before the division) or it is not finite,
@@ -184,6 +187,21 @@ def _factor_maps(n, Lp, Li, perm_inv, old_ptr, old_idx):
     return Fp, Fi, Fd, amap
 
 
+@njit(cache=True)
+def _transpose_map(Fp, Fi, Fd):
+    """tmap (int32) with ``FT = F[tmap]`` the combined factor in its transposed layout: slot q of column j at row i
+    maps to the slot of column i at row j (the pattern is structurally symmetric; tmap is its own inverse)."""
+    n = Fd.shape[0]
+    fill = Fp[:n].copy()
+    tmap = np.empty(Fp[n], dtype=np.int32)
+    for j in range(n):        # columns j ascending: the rows of each column i come out ascending, as stored
+        for q in range(Fp[j], Fp[j + 1]):
+            i = Fi[q]
+            tmap[fill[i]] = q
+            fill[i] += 1
+    return tmap
+
+
 def minimum_degree(indptr, indices):
     """Multiple-minimum-degree order of the pattern's A^T + A (perm[new] = old), from SuperLU's MMD (Liu 1985,
     ACM TOMS 11) run once on the pattern with unit values (only the structure matters to it)."""
@@ -243,6 +261,7 @@ class Symbolic:
         # halved traffic made the benchmark orbit's evaluate ~5 % faster (1.50 -> 1.43 ms mean, 3 A/B pairs);
         # alone, with everything in cache, int32 indices had not paid (ehd_linalg2)
         self.Fi = self.Fi.astype(np.int32)
+        self.tmap = _transpose_map(self.Fp, self.Fi, self.Fd)
 
 
 _SYMBOLIC_CACHE: dict = {}
@@ -377,54 +396,77 @@ def _numeric_lu(Fp, Fi, Fd, sn_end, amap, avals, pivot_tol, F, x, tmp):
 
 
 @njit(cache=True)
-def _lu_solve_inplace(Fp, Fi, Fd, F, perm, b, y):
-    """y := (P A P^T)^-1 P b, then scattered back: returns x with A x = b in ``b``'s numbering (into b)."""
+def _transposed_values(F, tmap, FT):
+    """FT := F[tmap], the factor values in the transposed layout (:attr:`Symbolic.tmap`) of the forward solves
+    (measured at 90x24: 28 us alone; after a factorisation +20..28 us, where writing FT from inside
+    :func:`_numeric_lu` instead, one scattered store per entry, cost +45..57 us)."""
+    for q in range(F.shape[0]):
+        uq = _U(q)
+        FT[uq] = F[_U(tmap[uq])]
+
+
+# The forward solves A x = b read the factor by rows: row j of L (entries left of the diagonal) is stored in the U
+# slots of combined column j of FT, row j of U (right of it) in its L slots, so each unknown is one dot product
+# over contiguous values (gather) instead of a column update y[i] -= l_ij y_j (scatter, a load-store chain through
+# memory). Measured at 90x24 on orbit factors (L2 evicted between calls, CPU-time medians of 7 x 40-60 interleaved
+# calls), column form -> gather form: 1 column 41.0 -> 35.8 us; m columns in register blocks 2 62 -> 58, 4 98 ->
+# 75, 6 155 -> 129 us (generic column loop: 8 158 -> 152, 12 195 -> 211 min). In situ the second layout costs
+# cache (F and FT both in the working set, 0.5 MB each) and 28 us per factorisation, and still paid: benchmark
+# orbit, solvers taking turns of 10 steps, paired per-evaluate CPU medians in trials 1-2 -15, -15, -28 us against
+# the column form (3 runs of 6-8 orbits; an identical copy measured -4 us), trial 0 -7..+27 us. The sums are in
+# another order than the column form's: round-off close (forces <= 7.4e-16, tangents <= 2.0e-15 relative along
+# the orbit), not bit-identical.
+@njit(cache=True)
+def _lu_solve_rows1(Fp, Fi, Fd, FT, perm, b, y):
+    """Solve A x = b for one column b (n,) (overwritten by x) with the factor in the transposed layout FT (see
+    :func:`_transposed_values`); y is an n work vector. Four partial sums per dot product (as
+    :func:`_lu_solve_transposed1`; two measured 1 us slower)."""
     n = Fd.shape[0]
     for j in range(n):
         y[_U(j)] = b[_U(perm[_U(j)])]
-    for j in range(n):                     # L y = P b (unit lower)
-        yj = y[_U(j)]
-        if yj != 0.0:
-            for p in range(Fd[_U(j)] + 1, Fp[_U(j + 1)]):
-                q = _U(p)
-                y[_U(Fi[q])] -= F[q] * yj
-    for j in range(n - 1, -1, -1):         # U z = y
-        yj = y[_U(j)] / F[_U(Fd[_U(j)])]
-        y[_U(j)] = yj
-        if yj != 0.0:
-            for p in range(Fp[_U(j)], Fd[_U(j)]):
-                q = _U(p)
-                y[_U(Fi[q])] -= F[q] * yj
+    for j in range(n):                     # L y = P b (unit lower), row j of L in the U slots of column j
+        uj = _U(j)
+        p, pd = Fp[uj], Fd[uj]
+        s0 = y[uj]
+        s1 = s2 = s3 = 0.0
+        while p + 3 < pd:
+            q = _U(p)
+            s0 -= FT[q] * y[_U(Fi[q])]
+            s1 += FT[q + _U(1)] * y[_U(Fi[q + _U(1)])]
+            s2 += FT[q + _U(2)] * y[_U(Fi[q + _U(2)])]
+            s3 += FT[q + _U(3)] * y[_U(Fi[q + _U(3)])]
+            p += 4
+        while p < pd:
+            q = _U(p)
+            s0 -= FT[q] * y[_U(Fi[q])]
+            p += 1
+        y[uj] = s0 - ((s1 + s2) + s3)
+    for j in range(n - 1, -1, -1):         # U z = y, row j of U in the L slots of column j
+        uj = _U(j)
+        pd = Fd[uj]
+        p, p1 = pd + 1, Fp[_U(j + 1)]
+        s0 = y[uj]
+        s1 = s2 = s3 = 0.0
+        while p + 3 < p1:
+            q = _U(p)
+            s0 -= FT[q] * y[_U(Fi[q])]
+            s1 += FT[q + _U(1)] * y[_U(Fi[q + _U(1)])]
+            s2 += FT[q + _U(2)] * y[_U(Fi[q + _U(2)])]
+            s3 += FT[q + _U(3)] * y[_U(Fi[q + _U(3)])]
+            p += 4
+        while p < p1:
+            q = _U(p)
+            s0 -= FT[q] * y[_U(Fi[q])]
+            p += 1
+        y[uj] = (s0 - ((s1 + s2) + s3)) / FT[_U(pd)]
     for j in range(n):
         b[_U(perm[_U(j)])] = y[_U(j)]
 
 
 @njit(cache=True)
-def _lu_solve_block1(Fp, Fi, Fd, F, perm, B, c0):
-    """Column c0 of :func:`_lu_solve_columns`' B solved alone, in its operation order (bit-identical)."""
-    n = B.shape[0]
-    y = np.empty(n)
-    for j in range(n):
-        y[_U(j)] = B[_U(perm[_U(j)]), c0]
-    for j in range(n):
-        a0 = y[_U(j)]
-        for p in range(Fd[_U(j)] + 1, Fp[_U(j + 1)]):
-            q = _U(p)
-            y[_U(Fi[q])] -= F[q] * a0
-    for j in range(n - 1, -1, -1):
-        uj = _U(j)
-        a0 = y[uj] * (1.0 / F[_U(Fd[uj])])
-        y[uj] = a0
-        for p in range(Fp[uj], Fd[uj]):
-            q = _U(p)
-            y[_U(Fi[q])] -= F[q] * a0
-    for j in range(n):
-        B[_U(perm[_U(j)]), c0] = y[_U(j)]
-
-
-@njit(cache=True)
-def _lu_solve_block2(Fp, Fi, Fd, F, perm, B, c0):
-    """Columns c0, c0 + 1 of :func:`_lu_solve_columns`' B, the pivot column's values in registers."""
+def _lu_solve_rows2(Fp, Fi, Fd, FT, perm, B, c0):
+    """:func:`_lu_solve_rows1` for the columns c0, c0 + 1 of the C-ordered (n, m) B (in place), accumulators in
+    registers."""
     n = B.shape[0]
     Y = np.empty((n, 2))
     for j in range(n):
@@ -434,23 +476,24 @@ def _lu_solve_block2(Fp, Fi, Fd, F, perm, B, c0):
     for j in range(n):
         uj = _U(j)
         a0, a1 = Y[uj, 0], Y[uj, 1]
-        for p in range(Fd[uj] + 1, Fp[_U(j + 1)]):
-            q = _U(p)
-            i = _U(Fi[q])
-            f = F[q]
-            Y[i, 0] -= f * a0
-            Y[i, 1] -= f * a1
-    for j in range(n - 1, -1, -1):
-        uj = _U(j)
-        inv = 1.0 / F[_U(Fd[uj])]
-        a0, a1 = Y[uj, 0] * inv, Y[uj, 1] * inv
-        Y[uj, 0], Y[uj, 1] = a0, a1
         for p in range(Fp[uj], Fd[uj]):
             q = _U(p)
             i = _U(Fi[q])
-            f = F[q]
-            Y[i, 0] -= f * a0
-            Y[i, 1] -= f * a1
+            f = FT[q]
+            a0 -= f * Y[i, 0]
+            a1 -= f * Y[i, 1]
+        Y[uj, 0], Y[uj, 1] = a0, a1
+    for j in range(n - 1, -1, -1):
+        uj = _U(j)
+        a0, a1 = Y[uj, 0], Y[uj, 1]
+        for p in range(Fd[uj] + 1, Fp[_U(j + 1)]):
+            q = _U(p)
+            i = _U(Fi[q])
+            f = FT[q]
+            a0 -= f * Y[i, 0]
+            a1 -= f * Y[i, 1]
+        inv = 1.0 / FT[_U(Fd[uj])]
+        Y[uj, 0], Y[uj, 1] = a0 * inv, a1 * inv
     for j in range(n):
         pj = _U(perm[_U(j)])
         B[pj, c0] = Y[_U(j), 0]
@@ -458,8 +501,9 @@ def _lu_solve_block2(Fp, Fi, Fd, F, perm, B, c0):
 
 
 @njit(cache=True)
-def _lu_solve_block4(Fp, Fi, Fd, F, perm, B, c0):
-    """Columns c0 .. c0 + 3 of :func:`_lu_solve_columns`' B, the pivot column's values in registers."""
+def _lu_solve_rows4(Fp, Fi, Fd, FT, perm, B, c0):
+    """:func:`_lu_solve_rows1` for the columns c0 .. c0 + 3 of the C-ordered (n, m) B (in place), accumulators in
+    registers."""
     n = B.shape[0]
     Y = np.empty((n, 4))
     for j in range(n):
@@ -469,86 +513,55 @@ def _lu_solve_block4(Fp, Fi, Fd, F, perm, B, c0):
     for j in range(n):
         uj = _U(j)
         a0, a1, a2, a3 = Y[uj, 0], Y[uj, 1], Y[uj, 2], Y[uj, 3]
-        for p in range(Fd[uj] + 1, Fp[_U(j + 1)]):
-            q = _U(p)
-            i = _U(Fi[q])
-            f = F[q]
-            Y[i, 0] -= f * a0
-            Y[i, 1] -= f * a1
-            Y[i, 2] -= f * a2
-            Y[i, 3] -= f * a3
-    for j in range(n - 1, -1, -1):
-        uj = _U(j)
-        inv = 1.0 / F[_U(Fd[uj])]
-        a0, a1, a2, a3 = Y[uj, 0] * inv, Y[uj, 1] * inv, Y[uj, 2] * inv, Y[uj, 3] * inv
-        Y[uj, 0], Y[uj, 1], Y[uj, 2], Y[uj, 3] = a0, a1, a2, a3
         for p in range(Fp[uj], Fd[uj]):
             q = _U(p)
             i = _U(Fi[q])
-            f = F[q]
-            Y[i, 0] -= f * a0
-            Y[i, 1] -= f * a1
-            Y[i, 2] -= f * a2
-            Y[i, 3] -= f * a3
+            f = FT[q]
+            a0 -= f * Y[i, 0]
+            a1 -= f * Y[i, 1]
+            a2 -= f * Y[i, 2]
+            a3 -= f * Y[i, 3]
+        Y[uj, 0], Y[uj, 1], Y[uj, 2], Y[uj, 3] = a0, a1, a2, a3
+    for j in range(n - 1, -1, -1):
+        uj = _U(j)
+        a0, a1, a2, a3 = Y[uj, 0], Y[uj, 1], Y[uj, 2], Y[uj, 3]
+        for p in range(Fd[uj] + 1, Fp[_U(j + 1)]):
+            q = _U(p)
+            i = _U(Fi[q])
+            f = FT[q]
+            a0 -= f * Y[i, 0]
+            a1 -= f * Y[i, 1]
+            a2 -= f * Y[i, 2]
+            a3 -= f * Y[i, 3]
+        inv = 1.0 / FT[_U(Fd[uj])]
+        Y[uj, 0], Y[uj, 1], Y[uj, 2], Y[uj, 3] = a0 * inv, a1 * inv, a2 * inv, a3 * inv
     for j in range(n):
         pj = _U(perm[_U(j)])
         for c in range(4):
             B[pj, c0 + c] = Y[_U(j), _U(c)]
 
 
-#: :func:`_lu_solve_columns` solves up to this many columns in register blocks of 4, 2, 1 (each factor entry read
-#: once per block); more in one pass of the generic loop, which the compiler vectorises over the columns. Measured
-#: at 90x24 on an orbit factor (L2 evicted between calls, CPU-time medians of 7 x 40 interleaved calls), generic
-#: -> blocks: m = 2 132 -> 62 us, 4 131 -> 98, 6 198 -> 155; but 8 158 -> 207, 12 195 -> 273 (min). The low-rank
-#: corrections' columns come in axially symmetric pairs: on the benchmark orbit m = 2 in 2/3 of the calls (0.94
-#: calls per evaluate in trial 0, m up to 12; 0.1-0.16 in trials 1-2). In situ (benchmark orbit, solvers taking
-#: turns of 10 steps, 3-4 orbits, bit-identical results): paired per-evaluate CPU median trial 0 -38..-122 us,
-#: trials 1-2 -5..-34 us (mean -11..-49 us; an identical copy of the old code measured -4 us, the noise floor).
-COLUMN_BLOCK_MAX = 6
-
-
 @njit(cache=True)
-def _lu_solve_columns(Fp, Fi, Fd, F, perm, B):
-    """:func:`_lu_solve_inplace` for all columns of the C-ordered (n, m) array B at once (overwritten by the
-    solution): each factor entry is read once per block of columns (see :data:`COLUMN_BLOCK_MAX`). Every column
-    takes the same operations in each path (multiplication by the pivot's inverse), so the result does not depend
-    on the blocking (bit-identical)."""
+def _lu_solve_rows(Fp, Fi, Fd, FT, perm, B):
+    """Solve A X = B for all columns of the C-ordered (n, m) array B (overwritten by X) with the factor in the
+    transposed layout FT: blocks of 4 columns, then 2, then 1 (measured at 90x24: a generic m-column gather loop,
+    accumulators in an array, took 2-5x longer; 3 columns as 2 + 1 took 92 us, padded to 4 79 us, but the film's
+    low-rank columns come in axially symmetric pairs)."""
     n, m = B.shape
-    if m <= COLUMN_BLOCK_MAX:
-        c0 = 0
-        while m - c0 >= 4:
-            _lu_solve_block4(Fp, Fi, Fd, F, perm, B, c0)
-            c0 += 4
-        if m - c0 >= 2:
-            _lu_solve_block2(Fp, Fi, Fd, F, perm, B, c0)
-            c0 += 2
-        if m - c0 == 1:
-            _lu_solve_block1(Fp, Fi, Fd, F, perm, B, c0)
-        return
-    Y = np.empty((n, m))
-    for j in range(n):
-        for c in range(m):
-            Y[_U(j), _U(c)] = B[_U(perm[_U(j)]), _U(c)]
-    for j in range(n):
-        for p in range(Fd[_U(j)] + 1, Fp[_U(j + 1)]):
-            q = _U(p)
-            i = _U(Fi[q])
-            f = F[q]
-            for c in range(m):
-                Y[i, _U(c)] -= f * Y[_U(j), _U(c)]
-    for j in range(n - 1, -1, -1):
-        inv = 1.0 / F[_U(Fd[_U(j)])]
-        for c in range(m):
-            Y[_U(j), _U(c)] *= inv
-        for p in range(Fp[_U(j)], Fd[_U(j)]):
-            q = _U(p)
-            i = _U(Fi[q])
-            f = F[q]
-            for c in range(m):
-                Y[i, _U(c)] -= f * Y[_U(j), _U(c)]
-    for j in range(n):
-        for c in range(m):
-            B[_U(perm[_U(j)]), _U(c)] = Y[_U(j), _U(c)]
+    c0 = 0
+    while m - c0 >= 4:
+        _lu_solve_rows4(Fp, Fi, Fd, FT, perm, B, c0)
+        c0 += 4
+    if m - c0 >= 2:
+        _lu_solve_rows2(Fp, Fi, Fd, FT, perm, B, c0)
+        c0 += 2
+    if m - c0 == 1:
+        col = np.empty(n)
+        for j in range(n):
+            col[j] = B[j, c0]
+        _lu_solve_rows1(Fp, Fi, Fd, FT, perm, col, np.empty(n))
+        for j in range(n):
+            B[j, c0] = col[j]
 
 
 @njit(cache=True)
@@ -769,11 +782,13 @@ class FixedPatternLU:
     Use :func:`factorize`. ``solve(b)`` takes a 1-D (n,) or 2-D (n, m) array and returns a new array.
     """
 
-    __slots__ = ("sym", "F", "shape", "chord")
+    __slots__ = ("sym", "F", "FT", "shape", "chord")
 
     def __init__(self, sym: Symbolic, F):
         self.sym = sym
-        self.F = F
+        self.F = F            # combined factor (CSC slots of Symbolic.Fp/Fi): the transposed solves read it
+        self.FT = np.empty_like(F)     # its transposed layout: the forward solves read it
+        _transposed_values(F, sym.tmap, self.FT)
         self.shape = (sym.n, sym.n)
         self.chord = None     # what the caller keeps with the factorisation (the film solver: its linearisation)
 
@@ -784,9 +799,9 @@ class FixedPatternLU:
             raise InputError(f"right-hand side has shape {x.shape}, the matrix is {s.n}x{s.n}")
         if x.ndim == 1:
             # a fresh work vector per call: one factorisation may be solved from several threads
-            _lu_solve_inplace(s.Fp, s.Fi, s.Fd, self.F, s.perm, x, np.empty(s.n))
+            _lu_solve_rows1(s.Fp, s.Fi, s.Fd, self.FT, s.perm, x, np.empty(s.n))
         else:
-            _lu_solve_columns(s.Fp, s.Fi, s.Fd, self.F, s.perm, x)
+            _lu_solve_rows(s.Fp, s.Fi, s.Fd, self.FT, s.perm, x)
         return x
 
     def solve_transposed(self, b):

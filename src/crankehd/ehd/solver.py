@@ -412,13 +412,13 @@ class _Film:
         it, reuse, linearised = 1, lu is not None, False
         while True:
             if lu is not None:
-                Fv, (J0, Jt0, ap0, at0) = lu.F, lu.chord
+                FvT, (J0, Jt0, ap0, at0) = lu.FT, lu.chord
                 self._smw_reset(lu)
             else:
-                Fv, J0, Jt0, ap0, at0 = empty, empty, empty, empty, empty
+                FvT, J0, Jt0, ap0, at0 = empty, empty, empty, empty, empty
             status = K.full_step_newton(
                 p, th, it, full_steps, reuse, info[1], STEP_TOL, ctx["p_crit"], CHORD_START, CHORD_RATE,
-                PRESSURE_STEP_GROWTH, PRESSURE_STEP_FLOOR, linearised, sym.Fp, sym.Fi, sym.Fd, Fv, sym.perm,
+                PRESSURE_STEP_GROWTH, PRESSURE_STEP_FLOOR, linearised, sym.Fp, sym.Fi, sym.Fd, FvT, sym.perm,
                 self._work_y, J0, Jt0,
                 ctx["hr"], ctx["hr_dot"], ctx["u_old"], ctx["inv_dt"], ctx["winkler"], b.roughness,
                 b.roughness_gamma, b.asperity_k, b.composite_modulus, self.lub_params, self.F,
@@ -772,7 +772,7 @@ class _Film:
         dap, dat = self._chord_dapdat
         k = K.chord_correction_transposed(self.prim, self.phia, self.phib, ctx["fixed"], ctx["cavitation"],
                                           ctx["p0"], ctx["r0"], ap0, at0, SMW_TOL, J0, Jt0, self.indptr,
-                                          self.indices, sym.Fp, sym.Fi, sym.Fd, lu.F, sym.perm, self.smw_slot,
+                                          self.indices, sym.Fp, sym.Fi, sym.Fd, lu.FT, sym.perm, self.smw_slot,
                                           self.smw_cached, self.smw_PT, self.smw_count, self.q_cells, dap, dat,
                                           self.q_minv)
         if k == -1:

@@ -223,3 +223,60 @@ def test_transposed_single_column_all_grids_match_superlu(nt, nz, sealed):
     b = rng.normal(size=n)
     At = sp.csc_matrix((vals, indices, indptr), shape=(n, n)).T.tocsc()
     assert rel_err(lu.solve_transposed(b), spla.splu(At, permc_spec="MMD_AT_PLUS_A").solve(b)) < 1e-10
+
+
+@pytest.fixture(scope="module")
+def film_matrix():
+    """A reduced FBNS matrix of the 90x24 grooved bearing at e/c = 0.95 (cavitated) and its fixed-pattern LU."""
+    s = FilmSolver(_grooved(), Lubricant(viscosity=9.6e-3, density=850.0))
+    for eps in (0.3, 0.8, 0.95):
+        s.evaluate(0.0, -eps * C, 0.0, -0.02, OMEGA, dt=1e-4)
+        s.commit()
+    film = s._film
+    assert np.any(~film.prim)
+    lu = film.lin.factorize(film.A)
+    assert isinstance(lu, LA.FixedPatternLU)
+    return sp.csc_matrix((film.A.copy(), film.indices, film.indptr), shape=(film.n, film.n)), lu
+
+
+def test_transposed_layout_map(film_matrix):
+    """Symbolic.tmap is an involution and FT = F[tmap] holds each factor entry (i, j) at the slot of (j, i)."""
+    _, lu = film_matrix
+    s = lu.sym
+    q = np.arange(s.nnz_factor)
+    assert np.array_equal(s.tmap[s.tmap], q)
+    col = np.repeat(np.arange(s.n), np.diff(s.Fp))
+    assert np.array_equal(s.Fi[s.tmap], col) and np.array_equal(col[s.tmap], s.Fi)
+    assert np.array_equal(lu.FT, lu.F[s.tmap])
+
+
+@pytest.mark.parametrize("m", [1, 2, 3, 4, 5, 6, 7, 9])
+def test_forward_row_solves_match_scipy(film_matrix, m):
+    """linalg._lu_solve_rows (gather form on the transposed layout FT, register blocks of 4, 2, 1 columns) and the
+    1-column _lu_solve_rows1 on a film matrix against SciPy's sparse direct solve (scipy.sparse.linalg.spsolve,
+    SuperLU)."""
+    A, lu = film_matrix
+    s = lu.sym
+    rng = np.random.default_rng(m)
+    B = rng.normal(size=(A.shape[0], m))
+    X = B.copy()
+    LA._lu_solve_rows(s.Fp, s.Fi, s.Fd, lu.FT, s.perm, X)
+    ref = spla.spsolve(A, B).reshape(X.shape)
+    assert rel_err(X, ref) < 1e-10
+    x = B[:, 0].copy()
+    LA._lu_solve_rows1(s.Fp, s.Fi, s.Fd, lu.FT, s.perm, x, np.empty(s.n))
+    assert rel_err(x, ref[:, 0]) < 1e-10
+    assert np.abs(x - X[:, 0]).max() <= 1e-14 * np.abs(ref[:, 0]).max()   # the same sums, other rounding
+
+
+@pytest.mark.parametrize("nt,nz,sealed", GRIDS)
+def test_forward_single_column_all_grids_match_superlu(nt, nz, sealed):
+    """The 1-column forward solve (four partial sums per dot product, with the remainder loop for rows shorter
+    than 4) against SciPy's SuperLU, on every grid (short and long factor rows)."""
+    indptr, indices, _, _ = K.build_pattern(nt, nz, sealed)
+    rng = np.random.default_rng(11 * nt + nz)
+    vals, _ = dominant_values(indptr, indices, rng)
+    n = nt * nz
+    lu = LA.FixedPatternSolver(nt, nz, sealed, indptr, indices).factorize(vals)
+    b = rng.normal(size=n)
+    assert rel_err(lu.solve(b), superlu_solve(vals, indices, indptr, b)) < 1e-10

@@ -1773,7 +1773,7 @@ def adjoint_start_scale(W, A, pos, prim_p, diag_prev, prim_prev, scale):
 
 @njit(cache=True)
 def chord_adjoint_refine(W, G, start, indptr, indices, A, k, cells, dap, dat, minv, slot, PT, Fp, Fi, Fd, Fv, perm,
-                         refine_tol, refine_rate, max_sweeps, predicted, info, dinv):
+                         refine_tol, refine_rate, max_sweeps, predicted, info, dinv, stop_margin=0.0):
     """:func:`adjoint_refine` with the correction of :func:`chord_correction_transposed`
     (:func:`chord_solve_transposed`): the same sweeps, stopping and give-up rules. ``dinv`` (n,): the inverse row
     scaling D^-1 of the chord matrix ``D A1`` (:func:`chord_row_scale` at the converged state; ones for the plain
@@ -1802,7 +1802,6 @@ def chord_adjoint_refine(W, G, start, indptr, indices, A, k, cells, dap, dat, mi
             rate = rel / last
             if rate > 0.0 and math.log(refine_tol / rel) / math.log(rate) > predicted:
                 return 1
-        last = rel
         chord_solve_transposed(res, k, cells, dap, dat, minv, slot, PT, Fp, Fi, Fd, Fv, perm)
         for rr_ in range(n):
             r = _U(rr_)
@@ -1810,4 +1809,9 @@ def chord_adjoint_refine(W, G, start, indptr, indices, A, k, cells, dap, dat, mi
             for c in range(m):
                 W[r, c] += res[r, c] * f
         info[0] += 1.0
+        # predicted stop: the residual this correction leaves is about rel times the contraction observed over
+        # the last one; below refine_tol with the margin ``stop_margin`` (0: off) it is not computed
+        if sweep > 0 and stop_margin > 0.0 and rel * (rel / last) * stop_margin <= refine_tol:
+            return 0
+        last = rel
     return 1

@@ -75,6 +75,12 @@ REFINE_RATE = 0.3
 #: factorisation costs about 7 sweeps at 90x24), or when the Newton's last chord step contracted by less than
 #: REFRESH_CONTRACTION (a stale factorisation: refreshing it also speeds up the next evaluations)
 REFINE_PREDICTED = 5.0
+#: ... and stops without computing the residual its last correction leaves when that residual, predicted from the
+#: contraction of the correction before (like ERROR_TOL for the Newton), is below REFINE_TOL with this margin
+#: (0: off). Measured on the benchmark orbit: the contraction is steady (1.3e-3, 1.2e-3, 1.7e-3 over sweeps 1-3),
+#: the sweeps are unchanged (1.69 per evaluate) and one 4-column residual (~20 us) is saved in most evaluates;
+#: tangent error against a tight solve 1.03e-8 either way
+REFINE_STOP_MARGIN = 4.0
 REFRESH_CONTRACTION = 0.05
 #: chord steps (and the tangent's refinement) correct the factorisation exactly, by a low-rank update, in the
 #: columns of cells whose Fischer-Burmeister coefficients changed by more than SMW_TOL (relative) since it was
@@ -820,7 +826,7 @@ class _Film:
             status = K.chord_adjoint_refine(W, G, start, self.indptr, self.indices, self.A, k, self.q_cells, dap,
                                             dat, self.q_minv, self.smw_slot, self.smw_PT, sym.Fp, sym.Fi, sym.Fd,
                                             lu.F, sym.perm, REFINE_TOL, REFINE_RATE, REFINE_SWEEPS,
-                                            REFINE_PREDICTED, info, dinv)
+                                            REFINE_PREDICTED, info, dinv, REFINE_STOP_MARGIN)
         else:
             k = self._transposed_correction(ctx, lu)
             if k < 0:

@@ -9,7 +9,10 @@ converge in 10-20 iterations from a cold start on grids 90x12 to 360x48); later 
 ``|R/R0|^2 + |phi|^2``. The full-step phase runs in one compiled loop (:func:`film.full_step_newton`; Python
 only factorises). Warm-started solves start as chord iterations on the previous factorisation: a chord iteration
 keeps the mass-balance Jacobians of the factorisation and evaluates only the residuals and the FB linearisation
-of the new state; it refactorises when the step does not shrink by CHORD_RATE. A solve stops when the Newton step
+of the new state; it refactorises when the step does not shrink by CHORD_RATE. The chord matrix is scaled by rows
+(CHORD_ROW_SCALE_MOVED): D A0 with D the ratio of the reduced diagonals kept from the last tangent on the same
+factorisation and moved with the rigid gap (conductances ~ h^3), which captures most of the drift of the film's
+conductances since the factorisation. A solve stops when the Newton step
 is below STEP_TOL = 1e-10 (relative to the peak pressure, and in fill fraction) after applying that last step, or
 when the error left after a chord step, predicted from the observed contraction, is below ERROR_TOL = 1e-11, so the
 film is converged to round-off and the force is smooth under 1e-9 m perturbations. Every trial starts from the last
@@ -17,7 +20,9 @@ evaluated film (EXTRAPOLATE_FIRST_TRIAL: optionally the first one after a commit
 extrapolated in time); a trial state equal to the last one is answered from it.
 The tangent is the adjoint of the converged linearisation (4 transposed solves, not 8 direct ones); on a chord
 factorisation it is refined against the exact reduced matrix (or the matrix is refactorised when that would take
-long, which also freshens the factorisation for the next evaluations). Fallbacks: cold restart, then continuation
+long, which also freshens the factorisation for the next evaluations), from the previous adjoint rescaled by the
+ratio of the diagonals (ADJOINT_START_SCALE), with the row-scaled chord matrix (ADJOINT_ROW_SCALE) and a predicted
+stop (REFINE_STOP_MARGIN). Fallbacks: cold restart, then continuation
 in the squeeze rate; then ConvergenceError carrying the state.
 
 ``evaluate(..., friction_tangent=True)`` adds the friction-torque row and the journal-speed column of the tangent

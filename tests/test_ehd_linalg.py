@@ -223,3 +223,56 @@ def test_transposed_single_column_all_grids_match_superlu(nt, nz, sealed):
     b = rng.normal(size=n)
     At = sp.csc_matrix((vals, indices, indptr), shape=(n, n)).T.tocsc()
     assert rel_err(lu.solve_transposed(b), spla.splu(At, permc_spec="MMD_AT_PLUS_A").solve(b)) < 1e-10
+
+
+def test_numeric_lu_factors_reproduce_the_permuted_film_matrix(monkeypatch):
+    """The numeric LU's inputs and outputs against SciPy on a real reduced film matrix (90x24, e/c 0.8): the
+    entries by new column (_entries_by_column) rebuild P A P^T exactly (reference: scipy.sparse row/column
+    permutation); the U-row groups (_column_groups) partition each column's U rows into runs of consecutive rows
+    of one supernode; L U == P A P^T to round-off (reference: scipy.sparse products) and the factor's solution
+    matches SciPy's SuperLU (scipy.sparse.linalg.splu); the factor storage needs no initialisation."""
+    oil = Lubricant(viscosity=9.6e-3, density=850.0)
+    s = FilmSolver(_grooved(), oil)
+    film = s._film
+    seen = []
+    real = film.lin.factorize
+
+    def spy(vals):
+        seen.append((vals.copy(), film.rhs.copy()))
+        return real(vals)
+
+    monkeypatch.setattr(film.lin, "factorize", spy)
+    s.evaluate(0.0, -0.8 * C, 0.0, -0.02, OMEGA, dt=1e-4)
+    vals, rhs = seen[-1]
+    sym = film.lin.sym
+    n = sym.n
+    M = sp.csc_matrix((vals, film.indices, film.indptr), shape=(n, n))
+    Mp = M[sym.perm][:, sym.perm].toarray()
+    # entries by new column
+    rebuilt = np.zeros((n, n))
+    for j in range(n):
+        for e in range(sym.Ap[j], sym.Ap[j + 1]):
+            rebuilt[sym.Ar[e], j] += vals[sym.Ae[e]]
+    assert np.array_equal(rebuilt, Mp)
+    # groups: consecutive rows of one supernode, covering the U rows in ascending order
+    for j in range(n):
+        rows = []
+        for gi in range(sym.Gp[j], sym.Gp[j + 1]):
+            k, g = sym.Gk[gi], sym.Gg[gi]
+            assert g >= 1 and sym.sn_end[k] >= k + g
+            rows.extend(range(k, k + g))
+        assert np.array_equal(rows, sym.Fi[sym.Fp[j]:sym.Fd[j]])
+    # the factors
+    F = np.full(sym.nnz_factor, np.nan)
+    x, tmp = np.zeros(n), np.zeros(n)
+    bad, ratio = LA._numeric_lu(sym.Fp, sym.Fi, sym.Fd, sym.Gp, sym.Gk, sym.Gg, sym.Ap, sym.Ae, sym.Ar, vals,
+                                LA.PIVOT_TOL, F, x, tmp)
+    assert bad == -1 and LA.PIVOT_TOL <= ratio <= 1.0 and np.all(np.isfinite(F)) and not x.any()
+    cols = np.repeat(np.arange(n), np.diff(sym.Fp))
+    rows = sym.Fi.astype(np.int64)
+    lower = rows > cols
+    Lm = sp.csc_matrix((F[lower], (rows[lower], cols[lower])), shape=(n, n)) + sp.eye(n)
+    Um = sp.csc_matrix((F[~lower], (rows[~lower], cols[~lower])), shape=(n, n))
+    assert np.max(np.abs((Lm @ Um).toarray() - Mp)) < 1e-12 * np.max(np.abs(Mp))
+    lu = LA.FixedPatternLU(sym, F)
+    assert rel_err(lu.solve(rhs), spla.splu(M.tocsc(), permc_spec="MMD_AT_PLUS_A").solve(rhs)) < 1e-10

@@ -196,6 +196,43 @@ def minimum_degree(indptr, indices):
     return perm
 
 
+@njit(cache=True)
+def _column_groups(Fp, Fi, Fd, sn_end):
+    """The U rows of each combined column j split into the groups the numeric LU applies as one update: rows
+    k..k+g-1, consecutive and of one supernode (a single row when g = 1). Returns (Gp, Gk, Gg): column j's groups
+    are Gk[Gp[j]:Gp[j+1]] (first row k, ascending) with sizes Gg."""
+    n = Fd.shape[0]
+    Gp = np.zeros(n + 1, dtype=np.int64)
+    Gk = np.empty(Fp[n], dtype=np.int64)
+    Gg = np.empty(Fp[n], dtype=np.int64)
+    cnt = 0
+    for j in range(n):
+        p = Fp[j]
+        while p < Fd[j]:
+            k = Fi[p]
+            g = 1
+            while p + g < Fd[j] and Fi[p + g] == k + g and k + g < sn_end[k]:
+                g += 1
+            Gk[cnt] = k
+            Gg[cnt] = g
+            cnt += 1
+            p += g
+        Gp[j + 1] = cnt
+    return Gp, Gk[:cnt].copy(), Gg[:cnt].copy()
+
+
+def _entries_by_column(Fp, Fi, amap, n):
+    """The original CSC entries grouped by their combined (new-order) column: column j's entries are
+    Ae[Ap[j]:Ap[j+1]] (indices into the CSC values, ascending within a column, so duplicates are summed in the
+    CSC order) in new rows Ar."""
+    col = np.searchsorted(Fp, amap, side="right") - 1
+    Ae = np.argsort(col, kind="stable").astype(np.int64)
+    Ap = np.zeros(n + 1, dtype=np.int64)
+    np.add.at(Ap, col + 1, 1)
+    Ap = np.cumsum(Ap)
+    return Ap, Ae, Fi[amap[Ae]].astype(np.int32)
+
+
 #: fill-reducing orderings; measured at 90x24: nested dissection 80652 factor entries, 1.26e6 multiply-adds in the
 #: numeric LU; minimum degree 63490 and 1.01e6 (reverse Cuthill-McKee: 175612, 3.78e6)
 ORDERINGS = ("mmd", "nd")
@@ -243,6 +280,8 @@ class Symbolic:
         # halved traffic made the benchmark orbit's evaluate ~5 % faster (1.50 -> 1.43 ms mean, 3 A/B pairs);
         # alone, with everything in cache, int32 indices had not paid (ehd_linalg2)
         self.Fi = self.Fi.astype(np.int32)
+        self.Gp, self.Gk, self.Gg = _column_groups(self.Fp, self.Fi, self.Fd, self.sn_end)
+        self.Ap, self.Ae, self.Ar = _entries_by_column(self.Fp, self.Fi, self.amap, n)
 
 
 _SYMBOLIC_CACHE: dict = {}
@@ -268,111 +307,135 @@ _U = np.uint64
 
 
 @njit(cache=True)
-def _numeric_lu(Fp, Fi, Fd, sn_end, amap, avals, pivot_tol, F, x, tmp):
+def _numeric_lu(Fp, Fi, Fd, Gp, Gk, Gg, Ap, Ae, Ar, avals, pivot_tol, F, x, tmp):
     """Left-looking LU without pivoting into the combined storage F (unit-lower L below, U on and above).
 
     Returns (column, ratio): column -1 on success, else the (new-order) column whose pivot failed the check
     |u_jj| >= pivot_tol * max |column entries| (or is not finite); ratio the smallest |u_jj| / max(|u_jj|, max
-    |column entries|) met. ``sn_end[k]``: one past the last column of k's supernode. ``x`` is an n work vector,
-    zero on entry and exit; ``tmp`` an n work vector.
+    |column entries|) met. ``Gp, Gk, Gg``: the U-row groups of each column (:func:`_column_groups`); ``Ap, Ae,
+    Ar``: the matrix entries ``avals`` by new column (:func:`_entries_by_column`). ``x`` is an n work vector,
+    zero on entry and exit; ``tmp`` an n work vector. F needs no initialisation (every slot is written; on a
+    rejected pivot its contents are undefined).
+
+    Measured at 90x24 on 242 matrices of the benchmark orbit (per-matrix interleaved A/B, CPU time, mean of the
+    per-matrix minima; 463 -> 356 us in total, bit-identical factors): the column's entries scattered into x
+    straight from ``avals`` instead of zeroing F and adding the entries into it first (-25..40 us); the groups
+    precomputed instead of found per column (-10..15 us); four columns per pass in the block's triangle (-5..14
+    us); the pivot column's max, division and clearing in one branch-free pass with unsigned indices (the
+    data-dependent ``if a > cmax`` branch mispredicted; -45 us alone).
     """
     n = Fd.shape[0]
     ratio = 1.0
-    F[:] = 0.0
-    for e in range(avals.shape[0]):
-        F[amap[e]] += avals[e]
     for j in range(n):
         p0, pd, p1 = Fp[j], Fd[j], Fp[j + 1]
-        for p in range(p0, p1):
-            x[_U(Fi[_U(p)])] = F[_U(p)]
+        for e in range(Ap[j], Ap[j + 1]):
+            x[_U(Ar[_U(e)])] += avals[_U(Ae[_U(e)])]
         # x := L(0:j, 0:j) \ a_j restricted to the U rows (ascending order is a topological order). Consecutive
         # U rows k..k+g-1 of one supernode (columns whose L patterns nest: rows {c+1..} + common rows) are applied
         # as a block: a small triangular solve, then one dense accumulation and one scatter for the common rows.
-        p = p0
-        while p < pd:
-            k = Fi[p]
-            g = 1
-            while p + g < pd and Fi[p + g] == k + g and k + g < sn_end[k]:
-                g += 1
+        for gi in range(Gp[j], Gp[j + 1]):
+            k = Gk[gi]
+            g = Gg[gi]
             if g == 1:
                 xk = x[k]
                 if xk != 0.0:
                     for q in range(Fd[k] + 1, Fp[k + 1]):
                         uq = _U(q)
                         x[_U(Fi[uq])] -= F[uq] * xk
-            else:
-                c = k
-                # two columns of the block's triangle per pass, each entry updated in the 1-column order (bit-
-                # identical; 90x24: 470 -> 444 us. Fusing the two updates, x -= (a x0 + b x1), changes the rounding
-                # and made the deep-contact test test_journal_pushed_deep_into_the_shell_converges[1.2] fail)
-                while c + 2 < k + g:
-                    d0 = Fd[_U(c)] - c
-                    d1 = Fd[_U(c + 1)] - c - 1
-                    x0 = x[_U(c)]
-                    x1 = x[_U(c + 1)] - F[_U(d0 + c + 1)] * x0
-                    x[_U(c + 1)] = x1
-                    for cc in range(c + 2, k + g):
-                        x[_U(cc)] = (x[_U(cc)] - F[_U(d0 + cc)] * x0) - F[_U(d1 + cc)] * x1
-                    c += 2
-                if c + 1 < k + g:
-                    x[_U(c + 1)] -= F[_U(Fd[_U(c)] + 1)] * x[_U(c)]
-                last = k + g - 1
-                t = Fp[last + 1] - Fd[last] - 1
-                nonzero = False
-                for c in range(k, k + g):
-                    if x[c] != 0.0:
-                        nonzero = True
-                        break
-                if nonzero:      # (fixed-pressure cells give zero columns: skip them as the scalar path does)
+                continue
+            # the block's triangle, each entry updated in the 1-column order (bit-identical), four columns per
+            # pass then two (two per pass: 90x24: 470 -> 444 us. Fusing the updates, x -= (a x0 + b x1), changes
+            # the rounding and made the deep-contact test test_journal_pushed_deep_into_the_shell_converges[1.2]
+            # fail)
+            c = k
+            while c + 4 < k + g:
+                d0 = _U(Fd[_U(c)] - c)
+                d1 = _U(Fd[_U(c + 1)] - c - 1)
+                d2 = _U(Fd[_U(c + 2)] - c - 2)
+                d3 = _U(Fd[_U(c + 3)] - c - 3)
+                uc = _U(c)
+                x0 = x[uc]
+                x1 = x[uc + _U(1)] - F[d0 + uc + _U(1)] * x0
+                x2 = (x[uc + _U(2)] - F[d0 + uc + _U(2)] * x0) - F[d1 + uc + _U(2)] * x1
+                x3 = ((x[uc + _U(3)] - F[d0 + uc + _U(3)] * x0) - F[d1 + uc + _U(3)] * x1) - F[d2 + uc + _U(3)] * x2
+                x[uc + _U(1)] = x1
+                x[uc + _U(2)] = x2
+                x[uc + _U(3)] = x3
+                for cc in range(c + 4, k + g):
+                    ucc = _U(cc)
+                    x[ucc] = (((x[ucc] - F[d0 + ucc] * x0) - F[d1 + ucc] * x1) - F[d2 + ucc] * x2) - F[d3 + ucc] * x3
+                c += 4
+            while c + 2 < k + g:
+                d0 = Fd[_U(c)] - c
+                d1 = Fd[_U(c + 1)] - c - 1
+                x0 = x[_U(c)]
+                x1 = x[_U(c + 1)] - F[_U(d0 + c + 1)] * x0
+                x[_U(c + 1)] = x1
+                for cc in range(c + 2, k + g):
+                    x[_U(cc)] = (x[_U(cc)] - F[_U(d0 + cc)] * x0) - F[_U(d1 + cc)] * x1
+                c += 2
+            if c + 1 < k + g:
+                x[_U(c + 1)] -= F[_U(Fd[_U(c)] + 1)] * x[_U(c)]
+            last = k + g - 1
+            t = Fp[last + 1] - Fd[last] - 1
+            nonzero = False
+            for c in range(k, k + g):
+                if x[c] != 0.0:
+                    nonzero = True
+                    break
+            if not nonzero:      # (fixed-pressure cells give zero columns: skip them as the scalar path does)
+                continue
+            for r in range(t):
+                tmp[_U(r)] = 0.0
+            # four supernode columns per pass over tmp: one load and store of tmp per 4 multiply-adds
+            # (measured at 90x24: numeric LU 595 -> 478 us; one column per pass was store-bound. Eight per pass,
+            # two of those sums added in turn (bit-identical), gained only 0-11 us of 360: left out)
+            c = k
+            while c + 3 < k + g:
+                x0, x1, x2, x3 = x[_U(c)], x[_U(c + 1)], x[_U(c + 2)], x[_U(c + 3)]
+                b0 = _U(Fp[_U(c + 1)] - t)
+                b1 = _U(Fp[_U(c + 2)] - t)
+                b2 = _U(Fp[_U(c + 3)] - t)
+                b3 = _U(Fp[_U(c + 4)] - t)
+                for r in range(t):
+                    ur = _U(r)
+                    tmp[ur] += (F[b0 + ur] * x0 + F[b1 + ur] * x1) + (F[b2 + ur] * x2 + F[b3 + ur] * x3)
+                c += 4
+            while c < k + g:
+                xc = x[_U(c)]
+                if xc != 0.0:
+                    b0 = _U(Fp[_U(c + 1)] - t)
                     for r in range(t):
-                        tmp[_U(r)] = 0.0
-                    # four supernode columns per pass over tmp: one load and store of tmp per 4 multiply-adds
-                    # (measured at 90x24: numeric LU 595 -> 478 us; one column per pass was store-bound)
-                    c = k
-                    while c + 3 < k + g:
-                        x0, x1, x2, x3 = x[_U(c)], x[_U(c + 1)], x[_U(c + 2)], x[_U(c + 3)]
-                        b0 = _U(Fp[_U(c + 1)] - t)
-                        b1 = _U(Fp[_U(c + 2)] - t)
-                        b2 = _U(Fp[_U(c + 3)] - t)
-                        b3 = _U(Fp[_U(c + 4)] - t)
-                        for r in range(t):
-                            ur = _U(r)
-                            tmp[ur] += (F[b0 + ur] * x0 + F[b1 + ur] * x1) + (F[b2 + ur] * x2 + F[b3 + ur] * x3)
-                        c += 4
-                    while c < k + g:
-                        xc = x[_U(c)]
-                        if xc != 0.0:
-                            b0 = _U(Fp[_U(c + 1)] - t)
-                            for r in range(t):
-                                ur = _U(r)
-                                tmp[ur] += F[b0 + ur] * xc
-                        c += 1
-                    rb = Fp[last + 1] - t
-                    for r in range(t):
-                        x[_U(Fi[_U(rb + r)])] -= tmp[_U(r)]
-            p += g
+                        ur = _U(r)
+                        tmp[ur] += F[b0 + ur] * xc
+                c += 1
+            rb = Fp[last + 1] - t
+            for r in range(t):
+                x[_U(Fi[_U(rb + r)])] -= tmp[_U(r)]
+        # U part into F; then the L part's column max (before the division, for the pivot check), division and
+        # clearing in one pass. The max is a select, not a branch (a branch on the data mispredicted: 45 us of
+        # 460 at 90x24); like ``if a > cmax`` before, it ignores NaN entries.
         piv = x[j]
+        for p in range(p0, pd + 1):
+            up = _U(p)
+            i = _U(Fi[up])
+            F[up] = x[i]
+            x[i] = 0.0
+        inv = 1.0 / piv if piv != 0.0 else 0.0     # (a zero pivot is rejected below)
         cmax = 0.0
         for p in range(pd + 1, p1):
-            a = abs(x[Fi[p]])
-            if a > cmax:
-                cmax = a
-        for p in range(p0, pd + 1):
-            F[p] = x[Fi[p]]
-            x[Fi[p]] = 0.0
+            up = _U(p)
+            i = _U(Fi[up])
+            a = x[i]
+            aa = abs(a)
+            cmax = aa if aa > cmax else cmax
+            F[up] = a * inv
+            x[i] = 0.0
         if not (abs(piv) >= pivot_tol * cmax) or piv == 0.0 or not np.isfinite(piv):
-            for p in range(pd + 1, p1):
-                x[Fi[p]] = 0.0
             return j, 0.0
         if abs(piv) < ratio * cmax:
             ratio = abs(piv) / cmax
-        inv = 1.0 / piv
-        for p in range(pd + 1, p1):
-            i = Fi[p]
-            F[p] = x[i] * inv
-            x[i] = 0.0
     return -1, ratio
-
 
 
 
@@ -722,8 +785,8 @@ class FixedPatternSolver:
             raise InputError(f"values has {vals.shape[0]} entries, the pattern {s.indices.shape[0]}")
         F = np.empty(s.nnz_factor)
         self.n_factor += 1
-        bad, ratio = _numeric_lu(s.Fp, s.Fi, s.Fd, s.sn_end, s.amap, vals, self.pivot_tol, F, self._x,
-                                 self._tmp)
+        bad, ratio = _numeric_lu(s.Fp, s.Fi, s.Fd, s.Gp, s.Gk, s.Gg, s.Ap, s.Ae, s.Ar, vals, self.pivot_tol, F,
+                                 self._x, self._tmp)
         if bad < 0:
             self.min_pivot_ratio = min(self.min_pivot_ratio, ratio)
             return FixedPatternLU(s, F)

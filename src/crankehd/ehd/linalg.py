@@ -385,21 +385,44 @@ def _numeric_lu(Fp, Fi, Fd, Gp, Gk, Gg, Ap, Ae, Ar, avals, pivot_tol, F, x, tmp)
                     break
             if not nonzero:      # (fixed-pressure cells give zero columns: skip them as the scalar path does)
                 continue
-            for r in range(t):
-                tmp[_U(r)] = 0.0
             # four supernode columns per pass over tmp: one load and store of tmp per 4 multiply-adds
-            # (measured at 90x24: numeric LU 595 -> 478 us; one column per pass was store-bound. Eight per pass,
-            # two of those sums added in turn (bit-identical), gained only 0-11 us of 360: left out)
+            # (measured at 90x24: numeric LU 595 -> 478 us; one column per pass was store-bound). The first pass
+            # writes tmp (0.0 + sum, as adding to a zeroed tmp) and the last one, if it ends the block, goes into x
+            # with the scatter (x - (tmp + sum), as adding to tmp and scattering it): bit-identical, 90x24 orbit
+            # matrices 361 -> 333 us (min; median 368 -> 359). Fusing a last single column with the scatter as well
+            # was no faster (+5 us); eight columns per pass, two sums added in turn, gained 0-11 us: left out.
+            rb = _U(Fp[last + 1] - t)
+            fused = False
             c = k
+            if g < 4:
+                for r in range(t):
+                    tmp[_U(r)] = 0.0
             while c + 3 < k + g:
                 x0, x1, x2, x3 = x[_U(c)], x[_U(c + 1)], x[_U(c + 2)], x[_U(c + 3)]
                 b0 = _U(Fp[_U(c + 1)] - t)
                 b1 = _U(Fp[_U(c + 2)] - t)
                 b2 = _U(Fp[_U(c + 3)] - t)
                 b3 = _U(Fp[_U(c + 4)] - t)
-                for r in range(t):
-                    ur = _U(r)
-                    tmp[ur] += (F[b0 + ur] * x0 + F[b1 + ur] * x1) + (F[b2 + ur] * x2 + F[b3 + ur] * x3)
+                if c + 4 == k + g:
+                    fused = True
+                    if c == k:
+                        for r in range(t):
+                            ur = _U(r)
+                            x[_U(Fi[rb + ur])] -= 0.0 + ((F[b0 + ur] * x0 + F[b1 + ur] * x1)
+                                                         + (F[b2 + ur] * x2 + F[b3 + ur] * x3))
+                    else:
+                        for r in range(t):
+                            ur = _U(r)
+                            x[_U(Fi[rb + ur])] -= tmp[ur] + ((F[b0 + ur] * x0 + F[b1 + ur] * x1)
+                                                             + (F[b2 + ur] * x2 + F[b3 + ur] * x3))
+                elif c == k:
+                    for r in range(t):
+                        ur = _U(r)
+                        tmp[ur] = 0.0 + ((F[b0 + ur] * x0 + F[b1 + ur] * x1) + (F[b2 + ur] * x2 + F[b3 + ur] * x3))
+                else:
+                    for r in range(t):
+                        ur = _U(r)
+                        tmp[ur] += (F[b0 + ur] * x0 + F[b1 + ur] * x1) + (F[b2 + ur] * x2 + F[b3 + ur] * x3)
                 c += 4
             while c < k + g:
                 xc = x[_U(c)]
@@ -409,9 +432,10 @@ def _numeric_lu(Fp, Fi, Fd, Gp, Gk, Gg, Ap, Ae, Ar, avals, pivot_tol, F, x, tmp)
                         ur = _U(r)
                         tmp[ur] += F[b0 + ur] * xc
                 c += 1
-            rb = Fp[last + 1] - t
-            for r in range(t):
-                x[_U(Fi[_U(rb + r)])] -= tmp[_U(r)]
+            if not fused:
+                for r in range(t):
+                    ur = _U(r)
+                    x[_U(Fi[rb + ur])] -= tmp[ur]
         # U part into F; then the L part's column max (before the division, for the pivot check), division and
         # clearing in one pass. The max is a select, not a branch (a branch on the data mispredicted: 45 us of
         # 460 at 90x24); like ``if a > cmax`` before, it ignores NaN entries.

@@ -114,7 +114,7 @@ def solver_kernels():
     K.node_fields(*fields)
     K.assemble(p, th, f.F, K.D_P, True, f.nb, f.pos, *flow, f.R, f.J, f.Jt, ctx["ud"])
     K.fb_reduce(p, th, f.R, f.J, f.Jt, *fb, f.A, f.rhs, f.prim, f.phi, f.phia, f.phib, False, f.E)
-    LA._numeric_lu(sym.Fp, sym.Fi, sym.Fd, sym.Gp, sym.Gk, sym.Gg, sym.Ap, sym.Ae, sym.Ar, f.A, LA.PIVOT_TOL,
+    LA._numeric_lu(sym.Fp, sym.Fi, sym.Fd, sym.Gp, sym.Gr, sym.Ap, sym.Ae, sym.Ar, f.A, LA.PIVOT_TOL,
                    Fv, xw, tmp)
     y, work = f.rhs.copy(), np.empty(f.n)
     G = np.random.default_rng(0).normal(size=(f.n, 4))
@@ -145,7 +145,7 @@ def solver_kernels():
         ("residual (chord)", lambda: K.residual(p, th, f.F, f.nb, *flow, f.R, ctx["ud"])),
         ("fb_residual (chord)", lambda: K.fb_residual(p, th, f.R, f.J, f.Jt, *fb, f.rhs, f.prim, f.phi, f.phia,
                                                        f.phib, False)),
-        ("numeric LU factorisation", lambda: LA._numeric_lu(sym.Fp, sym.Fi, sym.Fd, sym.Gp, sym.Gk, sym.Gg,
+        ("numeric LU factorisation", lambda: LA._numeric_lu(sym.Fp, sym.Fi, sym.Fd, sym.Gp, sym.Gr,
                                                             sym.Ap, sym.Ae, sym.Ar, f.A,
                                                             LA.PIVOT_TOL, Fv, xw, tmp)),
         ("triangular solve (1 column)", solve),

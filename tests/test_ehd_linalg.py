@@ -258,15 +258,16 @@ def test_numeric_lu_factors_reproduce_the_permuted_film_matrix(monkeypatch):
     for j in range(n):
         rows = []
         for gi in range(sym.Gp[j], sym.Gp[j + 1]):
-            k, g = sym.Gk[gi], sym.Gg[gi]
+            k, g, qa, qb = sym.Gr[4 * gi:4 * gi + 4]
             assert g >= 1 and sym.sn_end[k] >= k + g
+            assert qa == sym.Fd[k + g - 1] + 1 and qb == sym.Fp[k + g]
             rows.extend(range(k, k + g))
         assert np.array_equal(rows, sym.Fi[sym.Fp[j]:sym.Fd[j]])
     # the factors
     F = np.full(sym.nnz_factor, np.nan)
     x, tmp = np.zeros(n), np.zeros(n)
-    bad, ratio = LA._numeric_lu(sym.Fp, sym.Fi, sym.Fd, sym.Gp, sym.Gk, sym.Gg, sym.Ap, sym.Ae, sym.Ar, vals,
-                                LA.PIVOT_TOL, F, x, tmp)
+    bad, ratio = LA._numeric_lu(sym.Fp, sym.Fi, sym.Fd, sym.Gp, sym.Gr, sym.Ap, sym.Ae, sym.Ar, vals, LA.PIVOT_TOL,
+                                F, x, tmp)
     assert bad == -1 and LA.PIVOT_TOL <= ratio <= 1.0 and np.all(np.isfinite(F)) and not x.any()
     cols = np.repeat(np.arange(n), np.diff(sym.Fp))
     rows = sym.Fi.astype(np.int64)

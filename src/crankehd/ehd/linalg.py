@@ -199,12 +199,14 @@ def minimum_degree(indptr, indices):
 @njit(cache=True)
 def _column_groups(Fp, Fi, Fd, sn_end):
     """The U rows of each combined column j split into the groups the numeric LU applies as one update: rows
-    k..k+g-1, consecutive and of one supernode (a single row when g = 1). Returns (Gp, Gk, Gg): column j's groups
-    are Gk[Gp[j]:Gp[j+1]] (first row k, ascending) with sizes Gg."""
+    k..k+g-1, consecutive and of one supernode (a single row when g = 1). Returns (Gp, Gr): column j's groups are
+    Gp[j] <= gi < Gp[j+1] (ascending k), group gi's record Gr[4 gi: 4 gi + 4] = (k, g, qa, qb) with qa:qb the L
+    slots of the group's last column k + g - 1 (Fd + 1 to Fp of the next column: the rows it updates), int32.
+    One record read per group instead of the four look-ups k, g, Fd[last], Fp[last + 1]: measured at 90x24 on the
+    benchmark-orbit matrices 335 -> 314 us per factorisation (int64 records: 324 us)."""
     n = Fd.shape[0]
     Gp = np.zeros(n + 1, dtype=np.int64)
-    Gk = np.empty(Fp[n], dtype=np.int64)
-    Gg = np.empty(Fp[n], dtype=np.int64)
+    Gr = np.empty(4 * Fp[n], dtype=np.int32)
     cnt = 0
     for j in range(n):
         p = Fp[j]
@@ -213,12 +215,15 @@ def _column_groups(Fp, Fi, Fd, sn_end):
             g = 1
             while p + g < Fd[j] and Fi[p + g] == k + g and k + g < sn_end[k]:
                 g += 1
-            Gk[cnt] = k
-            Gg[cnt] = g
+            last = k + g - 1
+            Gr[4 * cnt] = k
+            Gr[4 * cnt + 1] = g
+            Gr[4 * cnt + 2] = Fd[last] + 1
+            Gr[4 * cnt + 3] = Fp[last + 1]
             cnt += 1
             p += g
         Gp[j + 1] = cnt
-    return Gp, Gk[:cnt].copy(), Gg[:cnt].copy()
+    return Gp, Gr[:4 * cnt].copy()
 
 
 def _entries_by_column(Fp, Fi, amap, n):
@@ -280,7 +285,7 @@ class Symbolic:
         # halved traffic made the benchmark orbit's evaluate ~5 % faster (1.50 -> 1.43 ms mean, 3 A/B pairs);
         # alone, with everything in cache, int32 indices had not paid (ehd_linalg2)
         self.Fi = self.Fi.astype(np.int32)
-        self.Gp, self.Gk, self.Gg = _column_groups(self.Fp, self.Fi, self.Fd, self.sn_end)
+        self.Gp, self.Gr = _column_groups(self.Fp, self.Fi, self.Fd, self.sn_end)
         self.Ap, self.Ae, self.Ar = _entries_by_column(self.Fp, self.Fi, self.amap, n)
 
 
@@ -307,12 +312,12 @@ _U = np.uint64
 
 
 @njit(cache=True)
-def _numeric_lu(Fp, Fi, Fd, Gp, Gk, Gg, Ap, Ae, Ar, avals, pivot_tol, F, x, tmp):
+def _numeric_lu(Fp, Fi, Fd, Gp, Gr, Ap, Ae, Ar, avals, pivot_tol, F, x, tmp):
     """Left-looking LU without pivoting into the combined storage F (unit-lower L below, U on and above).
 
     Returns (column, ratio): column -1 on success, else the (new-order) column whose pivot failed the check
     |u_jj| >= pivot_tol * max |column entries| (or is not finite); ratio the smallest |u_jj| / max(|u_jj|, max
-    |column entries|) met. ``Gp, Gk, Gg``: the U-row groups of each column (:func:`_column_groups`); ``Ap, Ae,
+    |column entries|) met. ``Gp, Gr``: the U-row groups of each column (:func:`_column_groups`); ``Ap, Ae,
     Ar``: the matrix entries ``avals`` by new column (:func:`_entries_by_column`). ``x`` is an n work vector,
     zero on entry and exit; ``tmp`` an n work vector. F needs no initialisation (every slot is written; on a
     rejected pivot its contents are undefined).
@@ -334,12 +339,15 @@ def _numeric_lu(Fp, Fi, Fd, Gp, Gk, Gg, Ap, Ae, Ar, avals, pivot_tol, F, x, tmp)
         # U rows k..k+g-1 of one supernode (columns whose L patterns nest: rows {c+1..} + common rows) are applied
         # as a block: a small triangular solve, then one dense accumulation and one scatter for the common rows.
         for gi in range(Gp[j], Gp[j + 1]):
-            k = Gk[gi]
-            g = Gg[gi]
+            o = _U(4 * gi)
+            k = Gr[o]
+            g = Gr[o + _U(1)]
+            qa = Gr[o + _U(2)]
+            qb = Gr[o + _U(3)]
             if g == 1:
                 xk = x[k]
                 if xk != 0.0:
-                    for q in range(Fd[k] + 1, Fp[k + 1]):
+                    for q in range(qa, qb):
                         uq = _U(q)
                         x[_U(Fi[uq])] -= F[uq] * xk
                 continue
@@ -376,8 +384,7 @@ def _numeric_lu(Fp, Fi, Fd, Gp, Gk, Gg, Ap, Ae, Ar, avals, pivot_tol, F, x, tmp)
                 c += 2
             if c + 1 < k + g:
                 x[_U(c + 1)] -= F[_U(Fd[_U(c)] + 1)] * x[_U(c)]
-            last = k + g - 1
-            t = Fp[last + 1] - Fd[last] - 1
+            t = qb - qa
             nonzero = False
             for c in range(k, k + g):
                 if x[c] != 0.0:
@@ -391,7 +398,7 @@ def _numeric_lu(Fp, Fi, Fd, Gp, Gk, Gg, Ap, Ae, Ar, avals, pivot_tol, F, x, tmp)
             # with the scatter (x - (tmp + sum), as adding to tmp and scattering it): bit-identical, 90x24 orbit
             # matrices 361 -> 333 us (min; median 368 -> 359). Fusing a last single column with the scatter as well
             # was no faster (+5 us); eight columns per pass, two sums added in turn, gained 0-11 us: left out.
-            rb = _U(Fp[last + 1] - t)
+            rb = _U(qa)
             fused = False
             c = k
             if g < 4:
@@ -809,8 +816,8 @@ class FixedPatternSolver:
             raise InputError(f"values has {vals.shape[0]} entries, the pattern {s.indices.shape[0]}")
         F = np.empty(s.nnz_factor)
         self.n_factor += 1
-        bad, ratio = _numeric_lu(s.Fp, s.Fi, s.Fd, s.Gp, s.Gk, s.Gg, s.Ap, s.Ae, s.Ar, vals, self.pivot_tol, F,
-                                 self._x, self._tmp)
+        bad, ratio = _numeric_lu(s.Fp, s.Fi, s.Fd, s.Gp, s.Gr, s.Ap, s.Ae, s.Ar, vals, self.pivot_tol, F, self._x,
+                                 self._tmp)
         if bad < 0:
             self.min_pivot_ratio = min(self.min_pivot_ratio, ratio)
             return FixedPatternLU(s, F)

@@ -385,12 +385,12 @@ def _numeric_lu(Fp, Fi, Fd, Gp, Gr, Ap, Ae, Ar, avals, pivot_tol, F, x, tmp):
             if c + 1 < k + g:
                 x[_U(c + 1)] -= F[_U(Fd[_U(c)] + 1)] * x[_U(c)]
             t = qb - qa
-            nonzero = False
+            # (fixed-pressure cells give zero columns: skip them as the scalar path does.) Counted without a
+            # branch: the early exit on the first nonzero mispredicted (90x24 orbit matrices: 377 -> 347 us)
+            nonzero = 0
             for c in range(k, k + g):
-                if x[c] != 0.0:
-                    nonzero = True
-                    break
-            if not nonzero:      # (fixed-pressure cells give zero columns: skip them as the scalar path does)
+                nonzero += x[_U(c)] != 0.0
+            if nonzero == 0:
                 continue
             # four supernode columns per pass over tmp: one load and store of tmp per 4 multiply-adds
             # (measured at 90x24: numeric LU 595 -> 478 us; one column per pass was store-bound). The first pass

@@ -230,7 +230,8 @@ def test_numeric_lu_factors_reproduce_the_permuted_film_matrix(monkeypatch):
     entries by new column (_entries_by_column) rebuild P A P^T exactly (reference: scipy.sparse row/column
     permutation); the U-row groups (_column_groups) partition each column's U rows into runs of consecutive rows
     of one supernode; L U == P A P^T to round-off (reference: scipy.sparse products) and the factor's solution
-    matches SciPy's SuperLU (scipy.sparse.linalg.splu); the factor storage needs no initialisation."""
+    matches SciPy's SuperLU (scipy.sparse.linalg.splu); the factor storage needs no initialisation; columns
+    without off-diagonal entries (skipped by the LU) occur."""
     oil = Lubricant(viscosity=9.6e-3, density=850.0)
     s = FilmSolver(_grooved(), oil)
     film = s._film
@@ -254,6 +255,8 @@ def test_numeric_lu_factors_reproduce_the_permuted_film_matrix(monkeypatch):
         for e in range(sym.Ap[j], sym.Ap[j + 1]):
             rebuilt[sym.Ar[e], j] += vals[sym.Ae[e]]
     assert np.array_equal(rebuilt, Mp)
+    # the matrix has columns without off-diagonal entries (fixed-pressure cells), whose updates the LU skips
+    assert np.any(np.count_nonzero(Mp - np.diag(np.diag(Mp)), axis=0) == 0)
     # groups: consecutive rows of one supernode, covering the U rows in ascending order
     for j in range(n):
         rows = []

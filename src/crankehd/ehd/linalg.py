@@ -340,12 +340,21 @@ def _numeric_lu(Fp, Fi, Fd, Gp, Gr, Ap, Ae, Ar, avals, pivot_tol, F, x, tmp):
     ratio = 1.0
     for j in range(n):
         p0, pd, p1 = Fp[j], Fd[j], Fp[j + 1]
+        # a column without nonzero off-diagonal entries (a fixed-pressure cell: 88 of 2160 at 90x24 grooved)
+        # keeps x = 0 off the diagonal through all its updates (0 - l * 0 = +0 for finite factors), as the
+        # zero-multiplier skips below make it: its groups are skipped as a whole (bit-identical; 90x24 orbit
+        # matrices 347 -> 316 us)
+        offdiag = 0
         for e in range(Ap[j], Ap[j + 1]):
-            x[_U(Ar[_U(e)])] += avals[_U(Ae[_U(e)])]
+            r = Ar[_U(e)]
+            a = avals[_U(Ae[_U(e)])]
+            x[_U(r)] += a
+            offdiag += (r != j) & (a != 0.0)
+        g_end = Gp[j + 1] if offdiag > 0 else Gp[j]
         # x := L(0:j, 0:j) \ a_j restricted to the U rows (ascending order is a topological order). Consecutive
         # U rows k..k+g-1 of one supernode (columns whose L patterns nest: rows {c+1..} + common rows) are applied
         # as a block: a small triangular solve, then one dense accumulation and one scatter for the common rows.
-        for gi in range(Gp[j], Gp[j + 1]):
+        for gi in range(Gp[j], g_end):
             o = _U(4 * gi)
             k = Gr[o]
             g = Gr[o + _U(1)]

@@ -323,13 +323,13 @@ def _numeric_lu(Fp, Fi, Fd, Gp, Gr, Ap, Ae, Ar, avals, pivot_tol, F, x, tmp):
     rejected pivot its contents are undefined).
 
     Measured at 90x24 on the 242 matrices factorised along the benchmark orbit (per-matrix interleaved A/B, CPU
-    time, mean of the per-matrix minima; 456 -> 345 us for the first four, 487 -> 344 us for all, bit-identical
-    factors): the column's entries scattered into x straight from ``avals`` instead of zeroing F and adding the
+    time, mean of the per-matrix minima; 456 -> 345 us for the first four, 458 -> 318 us (medians 646 -> 464) for
+    all, bitwise identical factors): the column's entries scattered into x straight from ``avals`` instead of zeroing F and adding the
     entries into it first (-25..40 us); the groups precomputed instead of found per column (-10..15 us); four
     columns per pass in the block's triangle (-5..14 us); the pivot column's max, division and clearing in one
     branch-free pass with unsigned indices (the data-dependent ``if a > cmax`` branch mispredicted; -45 us alone);
-    then the block accumulation's first/last passes, one record per group and a branch-free zero check (see
-    there). Did not pay (all bit-identical): two columns of one supernode factorised together, the shared source
+    then the block accumulation's first/last passes, one record per group, a branch-free zero check and the
+    skipped columns without off-diagonal entries (see there). Did not pay (all bit-identical): two columns of one supernode factorised together, the shared source
     groups in one pass (+20 us over all supernodes; -10..28 us when only the last one's 72 columns are paired, at
     the price of a second copy of the group code); two independent consecutive columns' groups alternated (+45
     us); accumulators in registers over a block's columns, 4-16 rows at a time (+30 us); passes padded to 8 rows

@@ -343,7 +343,8 @@ def _numeric_lu(Fp, Fi, Fd, Gp, Gr, Ap, Ae, Ar, avals, pivot_tol, F, x, tmp):
         # a column without nonzero off-diagonal entries (a fixed-pressure cell: 88 of 2160 at 90x24 grooved)
         # keeps x = 0 off the diagonal through all its updates (0 - l * 0 = +0 for finite factors), as the
         # zero-multiplier skips below make it: its groups are skipped as a whole (bit-identical; 90x24 orbit
-        # matrices 347 -> 316 us)
+        # matrices 347 -> 316 us). Skipping the groups of rows without off-diagonal entries too (184 rows; flags
+        # from a pass over the matrix per factorisation) was slower: 313 -> 329 us
         offdiag = 0
         for e in range(Ap[j], Ap[j + 1]):
             r = Ar[_U(e)]

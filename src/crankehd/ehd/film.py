@@ -1437,6 +1437,43 @@ def gap_adjoint_tangent(W, p, theta, F, nb, nz, ds, dz, um, inv_dt, rt_old, p_am
 
 # --- the tangent's adjoint on a chord factorisation, in compiled code ---------------------------------------------
 @njit(cache=True)
+def _gauss_jordan_inverse(M, minv, k):
+    """minv (k, k) := M^-1 by Gauss-Jordan elimination with partial pivoting (M, k x k, is overwritten), for the
+    small capacitance matrices of the low-rank corrections. False when a pivot vanishes or is not finite, or when
+    |det M| (from the pivots) is below 1e-12: the correction is then refused."""
+    for i in range(k):
+        for j in range(k):
+            minv[i, j] = 1.0 if i == j else 0.0
+    det = 1.0
+    for j in range(k):
+        piv = j
+        for i in range(j + 1, k):
+            if abs(M[i, j]) > abs(M[piv, j]):
+                piv = i
+        d = M[piv, j]
+        if not (abs(d) > 0.0 and np.isfinite(d)):
+            return False
+        if piv != j:
+            det = -det
+            for c in range(k):
+                M[j, c], M[piv, c] = M[piv, c], M[j, c]
+                minv[j, c], minv[piv, c] = minv[piv, c], minv[j, c]
+        det *= d
+        inv = 1.0 / d
+        for c in range(k):
+            M[j, c] *= inv
+            minv[j, c] *= inv
+        for i in range(k):
+            if i != j:
+                f = M[i, j]
+                if f != 0.0:
+                    for c in range(k):
+                        M[i, c] -= f * M[j, c]
+                        minv[i, c] -= f * minv[j, c]
+    return abs(det) >= 1e-12 and np.isfinite(det)
+
+
+@njit(cache=True)
 def transposed_correction(prim_p, phia, phib, fixed, cavitation, p0, r0, ap0, at0, smw_tol, J0, Jt0, indptr,
                           indices, Fp, Fi, Fd, Fv, perm, cells, urow, uval, minv, qslot, qcached, QT, qcount):
     """Set up the low-rank correction of transposed solves with the chord factorisation LU0 of A0 for the columns
@@ -1502,37 +1539,7 @@ def transposed_correction(prim_p, phia, phib, fixed, cavitation, p0, r0, ap0, at
             urow[i, t] = -1
             uval[i, t] = 0.0
         M[i, i] += 1.0
-    # inverse by Gauss-Jordan with partial pivoting; the determinant from its pivots
-    for i in range(k):
-        for j in range(k):
-            minv[i, j] = 1.0 if i == j else 0.0
-    det = 1.0
-    for j in range(k):
-        piv = j
-        for i in range(j + 1, k):
-            if abs(M[i, j]) > abs(M[piv, j]):
-                piv = i
-        d = M[piv, j]
-        if not (abs(d) > 0.0 and np.isfinite(d)):
-            return -1
-        if piv != j:
-            det = -det
-            for c in range(k):
-                M[j, c], M[piv, c] = M[piv, c], M[j, c]
-                minv[j, c], minv[piv, c] = minv[piv, c], minv[j, c]
-        det *= d
-        inv = 1.0 / d
-        for c in range(k):
-            M[j, c] *= inv
-            minv[j, c] *= inv
-        for i in range(k):
-            if i != j:
-                f = M[i, j]
-                if f != 0.0:
-                    for c in range(k):
-                        M[i, c] -= f * M[j, c]
-                        minv[i, c] -= f * minv[j, c]
-    if not (abs(det) >= 1e-12 and np.isfinite(det)):
+    if not _gauss_jordan_inverse(M, minv, k):
         return -1
     return k
 
@@ -1673,42 +1680,15 @@ def chord_correction_transposed(prim_p, phia, phib, fixed, cavitation, p0, r0, a
                     PT[sl, 1, r] = ((1.0 if r == c else 0.0) - ap0[c] * q) * inv
             count[0] += 1
             m += 1
-    # M = I + V^T Z and its inverse by Gauss-Jordan with partial pivoting; the determinant from its pivots
+    # M = I + V^T Z and its inverse
     M = np.empty((k, k))
     for i in range(k):
         ci = cells[i]
         for j in range(k):
             sl = slot[cells[j]]
             M[i, j] = dap[j] * PT[sl, 0, ci] + dat[j] * PT[sl, 1, ci]
-            minv[i, j] = 1.0 if i == j else 0.0
         M[i, i] += 1.0
-    det = 1.0
-    for j in range(k):
-        piv = j
-        for i in range(j + 1, k):
-            if abs(M[i, j]) > abs(M[piv, j]):
-                piv = i
-        d = M[piv, j]
-        if not (abs(d) > 0.0 and np.isfinite(d)):
-            return -1
-        if piv != j:
-            det = -det
-            for c in range(k):
-                M[j, c], M[piv, c] = M[piv, c], M[j, c]
-                minv[j, c], minv[piv, c] = minv[piv, c], minv[j, c]
-        det *= d
-        inv = 1.0 / d
-        for c in range(k):
-            M[j, c] *= inv
-            minv[j, c] *= inv
-        for i in range(k):
-            if i != j:
-                f = M[i, j]
-                if f != 0.0:
-                    for c in range(k):
-                        M[i, c] -= f * M[j, c]
-                        minv[i, c] -= f * minv[j, c]
-    if not (abs(det) >= 1e-12 and np.isfinite(det)):
+    if not _gauss_jordan_inverse(M, minv, k):
         return -1
     return k
 

@@ -18,43 +18,18 @@ import math
 import numpy as np
 import pytest
 
-from crankehd.ehd import Bearing, FilmSolver, Groove, Lubricant
 from crankehd.ehd import film as K
 from crankehd.ehd import solver as S
 
-D, L, C = 0.080, 0.030, 42.5e-6
-OMEGA = 1600 * 2 * math.pi / 60
+from benchmark_orbit import C, OMEGA, L, grooved_solver, orbit_state
+from benchmark_orbit import run_orbit as _run_orbit
+
 STEPS = 24                      # one 4-stroke cycle at 1600 rpm in 24 steps
 EVALUATED = 12                  # the steps run: eccentricity 0.3 -> 0.95 (the high-eccentricity half)
 
 
-def orbit_state(k, n):
-    """Journal centre, velocity and time step of the prescribed orbit (as benchmarks/ehd_solver.py)."""
-    s = k / n
-    period = 60 / 1600 * 2
-    e = (0.3 + 0.65 * math.sin(math.pi * s) ** 2) * C
-    de = 0.65 * 2 * math.sin(math.pi * s) * math.cos(math.pi * s) * math.pi / period * C
-    ang, da = 2 * math.pi * s, 2 * math.pi / period
-    return (e * math.sin(ang), -e * math.cos(ang), de * math.sin(ang) + e * da * math.cos(ang),
-            -de * math.cos(ang) + e * da * math.sin(ang), period / n)
-
-
 def run_orbit(tangent, solver=False, steps=STEPS, evaluated=EVALUATED):
-    b = Bearing(diameter=D, width=L, radial_clearance=C, grid=(90, 24), grooves=(Groove(270, 90, 0.004),),
-                supply_pressure=0.5e6)
-    s = FilmSolver(b, Lubricant(viscosity=9.6e-3, density=850.0))
-    x, y, vx, vy, _ = orbit_state(0, steps)
-    s.evaluate(x, y, vx, vy, OMEGA)
-    s.commit()
-    rng = np.random.default_rng(5)
-    out = []
-    for k in range(1, evaluated + 1):
-        x, y, vx, vy, dt = orbit_state(k, steps)
-        for trial in range(3):
-            d = rng.normal(size=4) * (1e-3 * C if trial < 2 else 0.0)
-            out.append(s.evaluate(x + d[0], y + d[1], vx + d[2] / dt * 0.01, vy + d[3] / dt * 0.01, OMEGA, dt=dt,
-                                  tangent=tangent))
-        s.commit()
+    out, s = _run_orbit(steps, evaluated, seed=5, tangent=tangent)
     return (out, s) if solver else out
 
 
@@ -171,9 +146,8 @@ def test_moved_row_scale_agrees_with_the_computed_one():
     with the rigid gap to a state 1e-3 c away (film.chord_row_scale_moved) it must agree with D computed from
     that state's own Jacobian at the same film (film.chord_row_scale, the reference) far better than the unmoved
     D does (measured: rms 2.9e-5 against 5.4e-3 on the benchmark orbit)."""
-    b = Bearing(diameter=D, width=L, radial_clearance=C, grid=(90, 24), grooves=(Groove(270, 90, 0.004),),
-                supply_pressure=0.5e6)
-    s = FilmSolver(b, Lubricant(viscosity=9.6e-3, density=850.0))
+    s = grooved_solver()
+    b = s.bearing
     x, y, vx, vy, dt = orbit_state(5, STEPS)
     s.evaluate(x, y, vx, vy, OMEGA)
     s.commit()

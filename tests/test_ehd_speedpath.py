@@ -10,45 +10,19 @@ pressure); the requirements are those of issue 3: forces for a multibody Newton 
 asked of the speed path) and the tangent to better than 1e-6 relative (asserted here 1e-7, ten times tighter).
 """
 
-import math
 
 import numpy as np
 
 from crankehd.ehd import Bearing, FilmSolver, Groove, Lubricant
 from crankehd.ehd import solver as S
 
-D, L, C = 0.080, 0.030, 42.5e-6
-OMEGA = 1600 * 2 * math.pi / 60
+from benchmark_orbit import C, D, L, OMEGA, run_orbit as _run_orbit
+
 STEPS = 24                      # one 4-stroke cycle (75 ms at 1600 rpm) in 24 steps
 
 
-def orbit_state(k, n):
-    """Journal centre, velocity and time step of the prescribed orbit (as benchmarks/ehd_solver.py)."""
-    s = k / n
-    period = 60 / 1600 * 2
-    e = (0.3 + 0.65 * math.sin(math.pi * s) ** 2) * C
-    de = 0.65 * 2 * math.sin(math.pi * s) * math.cos(math.pi * s) * math.pi / period * C
-    ang, da = 2 * math.pi * s, 2 * math.pi / period
-    return (e * math.sin(ang), -e * math.cos(ang), de * math.sin(ang) + e * da * math.cos(ang),
-            -de * math.cos(ang) + e * da * math.sin(ang), period / n)
-
-
 def run_orbit():
-    b = Bearing(diameter=D, width=L, radial_clearance=C, grid=(90, 24), grooves=(Groove(270, 90, 0.004),),
-                supply_pressure=0.5e6)
-    s = FilmSolver(b, Lubricant(viscosity=9.6e-3, density=850.0))
-    x, y, vx, vy, _ = orbit_state(0, STEPS)
-    s.evaluate(x, y, vx, vy, OMEGA)
-    s.commit()
-    rng = np.random.default_rng(3)
-    out = []
-    for k in range(1, STEPS + 1):
-        x, y, vx, vy, dt = orbit_state(k, STEPS)
-        for trial in range(3):
-            d = rng.normal(size=4) * (1e-3 * C if trial < 2 else 0.0)
-            r = s.evaluate(x + d[0], y + d[1], vx + d[2] / dt * 0.01, vy + d[3] / dt * 0.01, OMEGA, dt=dt)
-            out.append(r)
-        s.commit()
+    out, s = _run_orbit(STEPS, seed=3)
     return out, s._film
 
 
@@ -176,11 +150,7 @@ def test_low_rank_correction_solves_the_changed_matrix():
     J0, Jt0, ap0, at0 = lu.chord
     # flip six free cells between the full-film and the cavitated linearisation
     rng = np.random.default_rng(5)
-    free = np.flatnonzero(~ctx["fixed"])
-    chosen = rng.choice(free, 6, replace=False)
-    film.prim[chosen] = ~film.prim[chosen]
-    film.phia[chosen] = rng.uniform(0.2, 1.0, 6)
-    film.phib[chosen] = rng.uniform(0.2, 1.0, 6)
+    chosen = _flip_cells(film, ctx, rng)
     ap1, at1 = _coefficients(film, ctx)
     A1 = sp.csc_matrix((_reduced_values(film, ctx, J0, Jt0, ap1, at1), film.indices, film.indptr),
                        shape=(film.n, film.n))
@@ -202,11 +172,22 @@ def test_low_rank_correction_solves_the_changed_matrix():
     ref_t = spla.spsolve(A1.T.tocsc(), G)
     assert np.abs(W - ref_t).max() <= 1e-10 * np.abs(ref_t).max()
     # more changed cells than the cache holds: refactorise (None / -1)
+    free = np.flatnonzero(~ctx["fixed"])
     film.prim[free[:20]] = ~film.prim[free[:20]]
     film.phia[free[:20]] = film.phib[free[:20]] = 0.5
     assert K.changed_columns(film.prim, film.phia, film.phib, ctx["fixed"], True, ctx["p0"], ctx["r0"], ap0, at0,
                              S.SMW_TOL, cells, dap, dat) == -1
     assert film._low_rank_transposed(ctx, lu) is None
+
+
+def _flip_cells(film, ctx, rng, count=6):
+    """Flip ``count`` random free cells of the film's linearisation between full film and cavitated (choice of
+    unknown and FB coefficients); returns their numbers."""
+    chosen = rng.choice(np.flatnonzero(~ctx["fixed"]), count, replace=False)
+    film.prim[chosen] = ~film.prim[chosen]
+    film.phia[chosen] = rng.uniform(0.2, 1.0, count)
+    film.phib[chosen] = rng.uniform(0.2, 1.0, count)
+    return chosen
 
 
 def _coefficients(film, ctx):
@@ -229,11 +210,7 @@ def test_compiled_adjoint_refinement_solves_the_exact_transposed_system():
     rng = np.random.default_rng(7)
     J1 = film.J * (1.0 + 1e-3 * rng.normal(size=film.J.shape))     # ... the exact matrix: perturbed Jacobians
     Jt1 = film.Jt * (1.0 + 1e-3 * rng.normal(size=film.Jt.shape))
-    free = np.flatnonzero(~ctx["fixed"])
-    chosen = rng.choice(free, 6, replace=False)
-    film.prim[chosen] = ~film.prim[chosen]
-    film.phia[chosen] = rng.uniform(0.2, 1.0, 6)
-    film.phib[chosen] = rng.uniform(0.2, 1.0, 6)
+    chosen = _flip_cells(film, ctx, rng)
     film.A[:] = _reduced_values(film, ctx, J1, Jt1, *_coefficients(film, ctx))
     A1 = sp.csc_matrix((film.A, film.indices, film.indptr), shape=(film.n, film.n))
     sym = film.lin.sym
@@ -272,12 +249,8 @@ def test_chord_columns_correct_the_transposed_solve():
     lu = film._factor(ctx)
     J0, Jt0, ap0, at0 = lu.chord
     rng = np.random.default_rng(9)
-    free = np.flatnonzero(~ctx["fixed"])
-    chosen = rng.choice(free, 6, replace=False)
     orig = film.prim.copy(), film.phia.copy(), film.phib.copy()
-    film.prim[chosen] = ~film.prim[chosen]
-    film.phia[chosen] = rng.uniform(0.2, 1.0, 6)
-    film.phib[chosen] = rng.uniform(0.2, 1.0, 6)
+    chosen = _flip_cells(film, ctx, rng)
     ap1, at1 = _coefficients(film, ctx)
     A1 = sp.csc_matrix((_reduced_values(film, ctx, J0, Jt0, ap1, at1), film.indices, film.indptr),
                        shape=(film.n, film.n))

@@ -123,10 +123,11 @@ def _grooved(grid=(90, 24)):
                    supply_pressure=0.5e6)
 
 
-def test_real_reduced_matrices_match_superlu(monkeypatch):
-    """Every reduced FBNS matrix factorised along a warm-started sequence reaching e/c = 0.95 (cavitated)."""
-    oil = Lubricant(viscosity=9.6e-3, density=850.0)
-    s = FilmSolver(_grooved(), oil)
+def _factorised_matrices(monkeypatch, eccentricities):
+    """The reduced FBNS matrices (values, rhs) the film solver factorises along warm-started evaluates of the
+    grooved bearing at these eccentricity ratios (a commit after each): (film, [(values, rhs)], the real
+    factorize)."""
+    s = FilmSolver(_grooved(), Lubricant(viscosity=9.6e-3, density=850.0))
     film = s._film
     seen = []
     real = film.lin.factorize
@@ -136,9 +137,15 @@ def test_real_reduced_matrices_match_superlu(monkeypatch):
         return real(vals)
 
     monkeypatch.setattr(film.lin, "factorize", spy)
-    for eps in (0.3, 0.8, 0.95):
+    for eps in eccentricities:
         s.evaluate(0.0, -eps * C, 0.0, -0.02, OMEGA, dt=1e-4)
         s.commit()
+    return film, seen, real
+
+
+def test_real_reduced_matrices_match_superlu(monkeypatch):
+    """Every reduced FBNS matrix factorised along a warm-started sequence reaching e/c = 0.95 (cavitated)."""
+    film, seen, real = _factorised_matrices(monkeypatch, (0.3, 0.8, 0.95))
     assert len(seen) >= 5 and film.lin.n_fallback == 0
     # measured smallest static pivot / column max here: 3.8e-3 (the fallback threshold is 1e-5)
     assert LA.PIVOT_TOL <= film.lin.min_pivot_ratio < 1.0
@@ -287,18 +294,7 @@ def test_numeric_lu_factors_reproduce_the_permuted_film_matrix(monkeypatch):
     of one supernode; L U == P A P^T to round-off (reference: scipy.sparse products) and the factor's solution
     matches SciPy's SuperLU (scipy.sparse.linalg.splu); the factor storage needs no initialisation; columns
     without off-diagonal entries (skipped by the LU) occur."""
-    oil = Lubricant(viscosity=9.6e-3, density=850.0)
-    s = FilmSolver(_grooved(), oil)
-    film = s._film
-    seen = []
-    real = film.lin.factorize
-
-    def spy(vals):
-        seen.append((vals.copy(), film.rhs.copy()))
-        return real(vals)
-
-    monkeypatch.setattr(film.lin, "factorize", spy)
-    s.evaluate(0.0, -0.8 * C, 0.0, -0.02, OMEGA, dt=1e-4)
+    film, seen, _ = _factorised_matrices(monkeypatch, (0.8,))
     vals, rhs = seen[-1]
     sym = film.lin.sym
     n = sym.n

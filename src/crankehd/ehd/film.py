@@ -615,20 +615,12 @@ def _dense_solve(M, b):
 
 
 @njit(cache=True)
-def low_rank_correct(y, k, cells, dap, dat, J0, Jt0, indptr, indices, fixed, Fp, Fi, Fd, FvT, perm, slot, cached,
-                     PT, count, ap0, at0, sp, st):
-    """Turn y = A0^-1 b into A1^-1 b, where A1 = A0 + U V^T differs from the factorised A0 in the k columns
-    ``cells`` (column c changes by ``J0[:, c] dap + Jt0[:, c] dat``, feed rows excepted): Sherman-Morrison-Woodbury,
-    ``A1^-1 b = y - Z (I + V^T Z)^-1 V^T y`` with ``Z = A0^-1 U`` (Hager 1989, "Updating the inverse of a matrix",
-    SIAM Review 31). Z's columns are combinations of ``P_c = A0^-1 J0[:, c]`` and ``T_c = A0^-1 Jt0[:, c]``, solved
-    once per factorisation and cell and kept in PT (cached cells, their slot per cell, ``count[0]`` of them).
-    One solve per cell gives both: A0's own column c is ``ap0[c] J0[:, c] + at0[c] Jt0[:, c]`` (feed rows zero),
-    so ``ap0 P_c + at0 T_c = e_c``; the one whose coefficient is the larger (relative to ``sp = p0/r0``, ``st =
-    1/r0``: ap0 in a full-film cell, at0 in a cavitated one) follows from the other's solve without
-    cancellation (measured at 90x24 on the benchmark orbit: ~2 new cells per evaluate, each was two solves).
-    ``FvT``: the factor of A0 in the transposed layout (:attr:`linalg.FixedPatternLU.FT`). Returns False, y
-    unchanged, if the cache would overflow or the small matrix is singular."""
-    n = y.shape[0]
+def _cache_columns(k, cells, J0, Jt0, indptr, indices, fixed, Fp, Fi, Fd, FvT, perm, slot, cached, PT, count, ap0,
+                   at0, sp, st):
+    """Solve and cache P_c = A0^-1 J0[:, c] and T_c = A0^-1 Jt0[:, c] for the cells among ``cells[:k]`` not yet in
+    the cache PT (see :func:`low_rank_correct`: one solve per cell, the other from ap0 P_c + at0 T_c = e_c).
+    Returns False, caching nothing, when the cache cannot hold them."""
+    n = PT.shape[2]
     new = 0
     for j in range(k):
         if slot[cells[j]] < 0:
@@ -673,6 +665,27 @@ def low_rank_correct(y, k, cells, dap, dat, J0, Jt0, indptr, indices, fixed, Fp,
                     PT[sl, 1, r] = ((1.0 if r == c else 0.0) - ap0[c] * q) * inv
             count[0] += 1
             m += 1
+    return True
+
+
+@njit(cache=True)
+def low_rank_correct(y, k, cells, dap, dat, J0, Jt0, indptr, indices, fixed, Fp, Fi, Fd, FvT, perm, slot, cached,
+                     PT, count, ap0, at0, sp, st):
+    """Turn y = A0^-1 b into A1^-1 b, where A1 = A0 + U V^T differs from the factorised A0 in the k columns
+    ``cells`` (column c changes by ``J0[:, c] dap + Jt0[:, c] dat``, feed rows excepted): Sherman-Morrison-Woodbury,
+    ``A1^-1 b = y - Z (I + V^T Z)^-1 V^T y`` with ``Z = A0^-1 U`` (Hager 1989, "Updating the inverse of a matrix",
+    SIAM Review 31). Z's columns are combinations of ``P_c = A0^-1 J0[:, c]`` and ``T_c = A0^-1 Jt0[:, c]``, solved
+    once per factorisation and cell and kept in PT (cached cells, their slot per cell, ``count[0]`` of them).
+    One solve per cell gives both: A0's own column c is ``ap0[c] J0[:, c] + at0[c] Jt0[:, c]`` (feed rows zero),
+    so ``ap0 P_c + at0 T_c = e_c``; the one whose coefficient is the larger (relative to ``sp = p0/r0``, ``st =
+    1/r0``: ap0 in a full-film cell, at0 in a cavitated one) follows from the other's solve without
+    cancellation (measured at 90x24 on the benchmark orbit: ~2 new cells per evaluate, each was two solves).
+    ``FvT``: the factor of A0 in the transposed layout (:attr:`linalg.FixedPatternLU.FT`). Returns False, y
+    unchanged, if the cache would overflow or the small matrix is singular."""
+    n = y.shape[0]
+    if not _cache_columns(k, cells, J0, Jt0, indptr, indices, fixed, Fp, Fi, Fd, FvT, perm, slot, cached, PT, count,
+                          ap0, at0, sp, st):
+        return False
     # Z's column j is dap_j P_j + dat_j T_j: only its entries at the k cells are needed for the small matrix, and
     # the update reads P_j, T_j directly (no (k, n) array built per chord step)
     M = np.empty((k, k))
@@ -1634,52 +1647,11 @@ def chord_correction_transposed(prim_p, phia, phib, fixed, cavitation, p0, r0, a
     k = changed_columns(prim_p, phia, phib, fixed, cavitation, p0, r0, ap0, at0, smw_tol, cells, dap, dat)
     if k <= 0:
         return k
-    new = 0
-    for j in range(k):
-        if slot[cells[j]] < 0:
-            new += 1
-    if count[0] + new > PT.shape[0]:
-        return -2
     sp = p0 / r0
     st = 1.0 / r0
-    if new > 0:     # as low_rank_correct: one solve per cell gives P_c and T_c (ap0 P_c + at0 T_c = e_c)
-        B = np.zeros((n, new))
-        m = 0
-        for j in range(k):
-            c = cells[j]
-            if slot[c] >= 0:
-                continue
-            solve_t = abs(ap0[c]) * st >= abs(at0[c]) * sp
-            for e in range(indptr[c], indptr[c + 1]):
-                r = indices[e]
-                if not fixed[r]:
-                    B[r, m] = Jt0[e] if solve_t else J0[e]
-            m += 1
-        _lu_solve_rows(Fp, Fi, Fd, FvT, perm, B)
-        m = 0
-        for j in range(k):
-            c = cells[j]
-            if slot[c] >= 0:
-                continue
-            sl = count[0]
-            slot[c] = sl
-            cached[sl] = c
-            if abs(ap0[c]) * st >= abs(at0[c]) * sp:
-                inv = 1.0 / ap0[c]
-                for rr_ in range(n):
-                    r = _U(rr_)
-                    t = B[r, m]
-                    PT[sl, 1, r] = t
-                    PT[sl, 0, r] = ((1.0 if r == c else 0.0) - at0[c] * t) * inv
-            else:
-                inv = 1.0 / at0[c]
-                for rr_ in range(n):
-                    r = _U(rr_)
-                    q = B[r, m]
-                    PT[sl, 0, r] = q
-                    PT[sl, 1, r] = ((1.0 if r == c else 0.0) - ap0[c] * q) * inv
-            count[0] += 1
-            m += 1
+    if not _cache_columns(k, cells, J0, Jt0, indptr, indices, fixed, Fp, Fi, Fd, FvT, perm, slot, cached, PT, count,
+                          ap0, at0, sp, st):
+        return -2
     # M = I + V^T Z and its inverse
     M = np.empty((k, k))
     for i in range(k):

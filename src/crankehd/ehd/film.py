@@ -1590,6 +1590,22 @@ def corrected_solve_transposed(X, k, cells, urow, uval, minv, qslot, QT, Fp, Fi,
 
 
 @njit(cache=True)
+def _refine_verdict(rel, last, sweep, refine_tol, refine_rate, predicted):
+    """The stopping rules of the adjoint refinements (residual ``rel`` after ``sweep`` sweeps, ``last`` the one
+    before): 0 converged (rel <= refine_tol), 1 give up (not contracting by refine_rate, not finite, or more than
+    ``predicted`` further sweeps needed at the observed rate), -1 go on."""
+    if rel <= refine_tol:
+        return 0
+    if not rel <= refine_rate * last:       # not contracting (or not finite)
+        return 1
+    if sweep > 0:
+        rate = rel / last
+        if rate > 0.0 and math.log(refine_tol / rel) / math.log(rate) > predicted:
+            return 1
+    return -1
+
+
+@njit(cache=True)
 def adjoint_refine(W, G, start, indptr, indices, A, k, cells, urow, uval, minv, qslot, QT, Fp, Fi, Fd, Fv, perm,
                    refine_tol, refine_rate, max_sweeps, predicted, info):
     """The tangent's adjoint A^T W = G (W, G (n, m)) for the exact reduced matrix A (CSC values) by refinement
@@ -1611,14 +1627,9 @@ def adjoint_refine(W, G, start, indptr, indices, A, k, cells, urow, uval, minv, 
     last = np.inf
     for sweep in range(max_sweeps):
         rel = transposed_residual(indptr, indices, A, W, G, res)
-        if rel <= refine_tol:
-            return 0
-        if not rel <= refine_rate * last:       # not contracting (or not finite)
-            return 1
-        if sweep > 0:
-            rate = rel / last
-            if rate > 0.0 and math.log(refine_tol / rel) / math.log(rate) > predicted:
-                return 1
+        verdict = _refine_verdict(rel, last, sweep, refine_tol, refine_rate, predicted)
+        if verdict >= 0:
+            return verdict
         last = rel
         corrected_solve_transposed(res, k, cells, urow, uval, minv, qslot, QT, Fp, Fi, Fd, Fv, perm)
         for rr_ in range(n):
@@ -1746,14 +1757,9 @@ def chord_adjoint_refine(W, G, start, indptr, indices, A, k, cells, dap, dat, mi
     last = np.inf
     for sweep in range(max_sweeps):
         rel = transposed_residual(indptr, indices, A, W, G, res)
-        if rel <= refine_tol:
-            return 0
-        if not rel <= refine_rate * last:       # not contracting (or not finite)
-            return 1
-        if sweep > 0:
-            rate = rel / last
-            if rate > 0.0 and math.log(refine_tol / rel) / math.log(rate) > predicted:
-                return 1
+        verdict = _refine_verdict(rel, last, sweep, refine_tol, refine_rate, predicted)
+        if verdict >= 0:
+            return verdict
         chord_solve_transposed(res, k, cells, dap, dat, minv, slot, PT, Fp, Fi, Fd, Fv, perm)
         for rr_ in range(n):
             r = _U(rr_)

@@ -1090,6 +1090,28 @@ def _finite_result(res):
     return math.isfinite(total)
 
 
+def _state_floats(x, y, vx, vy, omega_journal, omega_shell, tilt, tilt_rate, dt):
+    """The trial state of :meth:`FilmSolver.evaluate` as floats (x, y, tilt_x, tilt_y, vx, vy, tilt rates,
+    omega_journal, omega_shell), checked: finite, dt None or > 0; an InputError naming the field otherwise.
+    (The common all-finite case in one test: a multibody model calls this at every residual.)"""
+    try:
+        (tx, ty), (rx, ry) = tilt, tilt_rate
+        vals = (float(x), float(y), float(tx), float(ty), float(vx), float(vy), float(rx), float(ry),
+                float(omega_journal), float(omega_shell))
+        ok = math.isfinite(sum(vals)) and (dt is None or (dt > 0.0 and math.isfinite(dt)))
+    except (TypeError, ValueError):
+        ok = False
+    if ok:
+        return vals
+    vals = (check_range("x", x, unit="m"), check_range("y", y, unit="m"), *_check_state("tilt", tilt),
+            check_range("vx", vx, unit="m/s"), check_range("vy", vy, unit="m/s"),
+            *_check_state("tilt_rate", tilt_rate), check_range("omega_journal", omega_journal, unit="rad/s"),
+            check_range("omega_shell", omega_shell, unit="rad/s"))
+    if dt is not None:
+        check_positive("dt", dt, unit="s")
+    return vals      # (finite values whose sum overflows)
+
+
 def _check_state(name, v):
     """The two components of a tilt or tilt rate as floats (rad, rad/s); an InputError unless two finite numbers."""
     try:
@@ -1181,20 +1203,16 @@ class FilmSolver:
             ``spin_derivative`` of :class:`EvaluationResult`; implies the force tangent, from the same adjoint).
             Not available with a dense ``Bearing.compliance`` (the fields stay None).
         """
-        q = np.array([check_range("x", x, unit="m"), check_range("y", y, unit="m"),
-                      *_check_state("tilt", tilt)])
-        qd = np.array([check_range("vx", vx, unit="m/s"), check_range("vy", vy, unit="m/s"),
-                       *_check_state("tilt_rate", tilt_rate)])
-        wj = check_range("omega_journal", omega_journal, unit="rad/s")
-        ws = check_range("omega_shell", omega_shell, unit="rad/s")
-        if dt is not None:
-            check_positive("dt", dt, unit="s")
+        state = _state_floats(x, y, vx, vy, omega_journal, omega_shell, tilt, tilt_rate, dt)
+        q = np.array(state[0:4])
+        qd = np.array(state[4:8])
+        wj, ws = state[8], state[9]
         film = self._film
         inv_dt = 1.0 / dt if (dt is not None and self._has_history) else 0.0
         # the same trial state again (a multibody solver re-evaluates states): the last answer, unless it lacks
         # what is asked now; the key holds the history and lubricant objects themselves (commit, restore and a
         # new lubricant replace them)
-        key = (q.tobytes(), qd.tobytes(), wj, ws, inv_dt)
+        key = (state, inv_dt)
         refs = (self._rt_old, self._u_old, film.lub_params, film.u_dense, self._has_history)
         hit = self._cached
         tangent = bool(tangent or friction_tangent)

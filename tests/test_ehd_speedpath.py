@@ -320,3 +320,34 @@ def test_lining_deflection_with_and_without_asperity_load():
     np.testing.assert_allclose(h, hr + w * (p + pb), rtol=0.0, atol=1e-14 * C)
     free = hr + w * p >= F52_TABLE_END * sigma
     assert 0 < free.sum() < n and np.all(pb[free] == 0.0) and np.all(pb[~free & (h < 3 * sigma)] > 0.0)
+
+
+def test_fb_cell_matches_the_fischer_burmeister_formulas():
+    """film._fb_cell (with its shortcuts for the full-film and cavitated states) against the Fischer-Burmeister
+    function written out in numpy, phi(a, b) = a + b - sqrt(a^2 + b^2), phi_a = 1 - a/r, phi_b = 1 - b/r
+    (Fischer 1992, Optimization 24: 269-284), a = (p - p_cav)/p0, b = 1 - theta; bit for bit, on random cells
+    and on the exact states theta = 1 and p = p_cav with their neighbours one ulp off."""
+    from crankehd.ehd import film as K
+
+    rng = np.random.default_rng(5)
+    p0, p_cav = 2.0e6, 1.0e4
+    p = np.concatenate([p_cav + p0 * rng.uniform(-0.5, 3.0, 200), p_cav + p0 * rng.uniform(1e-6, 3.0, 100),
+                        np.full(100, p_cav), np.nextafter(np.full(20, p_cav), np.inf), [p_cav, p_cav + 1.0]])
+    th = np.concatenate([rng.uniform(0.0, 1.2, 200), np.ones(100), rng.uniform(0.0, 1.0, 100),
+                         np.nextafter(np.ones(20), 0.0), [1.0, 1.0]])
+    for use_min in (False, True):
+        for k in range(p.size):
+            a = np.float64(p[k] - p_cav) / p0
+            b = np.float64(1.0) - th[k]
+            r = np.sqrt(a * a + b * b)
+            phi = a + b - r
+            if use_min:
+                phi, pa, pb = (a, 1.0, 0.0) if a < b else (b, 0.0, 1.0)
+            elif r > 0.0:
+                pa, pb = 1.0 - a / r, 1.0 - b / r
+            else:
+                pa = pb = 1.0 - 1.0 / np.sqrt(2.0)
+            got = K._fb_cell(p[k], th[k], False, p_cav, p0, True, use_min)
+            bits = np.array([got[0], got[1], got[2], got[4]]).view(np.int64)     # bit for bit, signs of 0 too
+            ref = np.array([phi, pa, pb, phi * phi], dtype=np.float64).view(np.int64)
+            assert np.array_equal(bits, ref) and got[3] == (abs(pb) >= abs(pa)), (k, use_min, got)

@@ -389,47 +389,52 @@ def assemble(p, theta, F, dbase, mode_p, nb, pos, nz, ds, dz, um, inv_dt, rt_old
 
 
 @njit(cache=True)
-def _fb_linearise(p, theta, R, fixed, p_fix, p_cav, p0, r0, cavitation, rhs, prim_p, phi, phia, phib, use_min):
-    """The scaled residual (feed rows replaced) into ``rhs`` and the Fischer-Burmeister function of each cell with
-    its derivatives and the choice of unknown (``prim_p``), shared by :func:`fb_reduce` and :func:`fb_residual`.
-    Returns the merit ``sum(rhs^2) + sum(phi^2)``."""
-    n = p.shape[0]
+def _scaled_residual(p, R, fixed, p_fix, p0, r0, rhs):
+    """The scaled residual (feed rows replaced) into ``rhs``; returns ``sum(rhs^2)``, the merit's first part."""
     merit = 0.0
-    # residual (scaled), feed rows replaced
-    for kk in range(n):
+    for kk in range(p.shape[0]):
         k = _U(kk)
         if fixed[k]:
             rhs[k] = -(p[k] - p_fix[k]) / p0
         else:
             rhs[k] = -R[k] / r0
         merit += rhs[k] * rhs[k]
-    for kk in range(n):
-        k = _U(kk)
-        if fixed[k] or not cavitation:
-            phi[k] = 1.0 - theta[k]
-            phia[k] = 0.0
-            phib[k] = 1.0
-            prim_p[k] = True
-        else:
-            a = (p[k] - p_cav) / p0
-            b = 1.0 - theta[k]
-            r = math.sqrt(a * a + b * b)
-            phi[k] = a + b - r
-            if use_min:
-                # semismooth Newton on min(a, b) = 0 (primal-dual active set)
-                if a < b:
-                    phi[k], phia[k], phib[k] = a, 1.0, 0.0
-                else:
-                    phi[k], phia[k], phib[k] = b, 0.0, 1.0
-            elif r > 0.0:
-                phia[k] = 1.0 - a / r
-                phib[k] = 1.0 - b / r
-            else:
-                phia[k] = 1.0 - 1.0 / math.sqrt(2.0)
-                phib[k] = phia[k]
-            prim_p[k] = abs(phib[k]) >= abs(phia[k])
-            merit += phi[k] * phi[k]
     return merit
+
+
+@njit(cache=True)
+def _fb_cell(p_k, theta_k, fixed_k, p_cav, p0, cavitation, use_min):
+    """The Fischer-Burmeister function phi of a cell with its derivatives phia, phib and the choice of unknown
+    (prim_p); returns (phi, phia, phib, prim_p, the merit term phi^2: 0 for feed cells and without cavitation).
+    (Scalars only: a per-cell call with array arguments cost ~80 ns a cell in their reference counting.)"""
+    if fixed_k or not cavitation:
+        return 1.0 - theta_k, 0.0, 1.0, True, 0.0
+    a = (p_k - p_cav) / p0
+    b = 1.0 - theta_k
+    # the two states of a cell off the cavitation boundary, exact after a Newton step (full film: theta = 1,
+    # dtheta = 0; cavitated: p = p_cav, dp = 0), without the sqrt and the two divisions, bit for bit: in IEEE
+    # arithmetic sqrt(fl(x^2)) = |x| where x^2 is normal, so r = a (resp. b), phi = a + 0 - a = 0, a/r = 1, 0/r = 0
+    # (the min function gives the same values). Measured at a chord state of the benchmark orbit: every one of
+    # the 1976 non-feed cells is in one of them.
+    if b == 0.0 and a > 1e-150 and a < 1e150:
+        return 0.0, 0.0, 1.0, True, 0.0
+    if a == 0.0 and b > 0.0 and b < 1e150:
+        return 0.0, 1.0, 0.0, False, 0.0
+    r = math.sqrt(a * a + b * b)
+    phi = a + b - r
+    if use_min:
+        # semismooth Newton on min(a, b) = 0 (primal-dual active set)
+        if a < b:
+            phi, phia, phib = a, 1.0, 0.0
+        else:
+            phi, phia, phib = b, 0.0, 1.0
+    elif r > 0.0:
+        phia = 1.0 - a / r
+        phib = 1.0 - b / r
+    else:
+        phia = 1.0 - 1.0 / math.sqrt(2.0)
+        phib = phia
+    return phi, phia, phib, abs(phib) >= abs(phia), phi * phi
 
 
 @njit(cache=True)
@@ -457,12 +462,16 @@ def fb_reduce(p, theta, R, J, Jt, indptr, indices, fixed, p_fix, p_cav, p0, r0, 
     ``sum(Rhat^2) + sum(phi^2)``.
     """
     n = p.shape[0]
-    merit = _fb_linearise(p, theta, R, fixed, p_fix, p_cav, p0, r0, cavitation, rhs, prim_p, phi, phia, phib,
-                          use_min)
+    merit = _scaled_residual(p, R, fixed, p_fix, p0, r0, rhs)
     sp = p0 / r0   # d(R/r0)/d(p/p0) = J p0 / r0
     st = 1.0 / r0
     for cc in range(n):
         c = _U(cc)
+        # the FB terms of column c as it is eliminated (they are read for that column only): one pass fewer
+        # (adding the 0 of a feed cell leaves the merit's bits: it is a sum of squares, never -0)
+        phi[c], phia[c], phib[c], prim_p[c], m_c = _fb_cell(p[c], theta[c], fixed[c], p_cav, p0, cavitation,
+                                                            use_min)
+        merit += m_c
         a_p, a_t, e_p, e_t = schur_coefficients(fixed[c], cavitation, prim_p[c], phia[c], phib[c], sp, st)
         pc = phi[c]
         for ee_ in range(indptr[c], indptr[c + 1]):
@@ -531,12 +540,18 @@ def fb_residual(p, theta, R, J0, Jt0, indptr, indices, fixed, p_fix, p_cav, p0, 
     and its derivatives, choice of unknown) but with the frozen mass-balance Jacobians J0, Jt0 of the
     factorisation in the elimination, and without forming A. Returns the merit."""
     n = p.shape[0]
-    merit = _fb_linearise(p, theta, R, fixed, p_fix, p_cav, p0, r0, cavitation, rhs, prim_p, phi, phia, phib,
-                          use_min)
+    merit = _scaled_residual(p, R, fixed, p_fix, p0, r0, rhs)
     sp = p0 / r0
     st = 1.0 / r0
     for cc in range(n):
         c = _U(cc)
+        # the FB terms of column c as it is eliminated: one pass over the cells fewer than a separate FB loop
+        # (measured on the arrays of a chord iteration of the benchmark orbit, 90x24: 18.6 -> 17.5 us; 9.4 us
+        # with _fb_cell's shortcuts)
+        # (adding the 0 of a feed cell leaves the merit's bits: it is a sum of squares, never -0)
+        phi[c], phia[c], phib[c], prim_p[c], m_c = _fb_cell(p[c], theta[c], fixed[c], p_cav, p0, cavitation,
+                                                            use_min)
+        merit += m_c
         pc = phi[c]
         if pc == 0.0:
             continue
@@ -711,20 +726,21 @@ def low_rank_correct(y, k, cells, dap, dat, J0, Jt0, indptr, indices, fixed, Fp,
 
 
 @njit(cache=True)
+def _recover_cell(x_k, prim_k, phi_k, phia_k, phib_k, fixed_k, cavitation, p0):
+    """The Newton step (dp in Pa, dtheta) of a cell from its reduced unknown x_k (scalars only, see _fb_cell)."""
+    if fixed_k or not cavitation:
+        return x_k * p0, phi_k
+    if prim_k:
+        return x_k * p0, (phi_k + phia_k * x_k) / phib_k
+    return p0 * (phib_k * x_k - phi_k) / phia_k, x_k
+
+
+@njit(cache=True)
 def recover_step(x, prim_p, phi, phia, phib, fixed, cavitation, p0, dp, dth):
     """Full Newton step (dp in Pa, dtheta) from the reduced solution x."""
-    n = x.shape[0]
-    for kk in range(n):
+    for kk in range(x.shape[0]):
         k = _U(kk)
-        if fixed[k] or not cavitation:
-            dp[k] = x[k] * p0
-            dth[k] = phi[k]
-        elif prim_p[k]:
-            dp[k] = x[k] * p0
-            dth[k] = (phi[k] + phia[k] * x[k]) / phib[k]
-        else:
-            dth[k] = x[k]
-            dp[k] = p0 * (phib[k] * x[k] - phi[k]) / phia[k]
+        dp[k], dth[k] = _recover_cell(x[k], prim_p[k], phi[k], phia[k], phib[k], fixed[k], cavitation, p0)
 
 
 @njit(cache=True)
@@ -1026,22 +1042,19 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
         if not have_lu:
             status = 1
             break
+        # the pressure scale, the solve's rhs and its row scaling in one pass
         pscale = p_crit
+        scaled = use_d and reuse
         for kk in range(n):
             k = _U(kk)
             a = abs(p[k])
             if a > pscale:
                 pscale = a
-        for kk in range(n):
-            k = _U(kk)
             y[k] = rhs[k]
-        if use_d and reuse:
-            # the row-scaled chord matrix D A0: its FB elimination (E phi in rhs) scales with it, so only the
-            # mass residual part -R/r0 of rhs is divided by D
-            for kk in range(n):
-                k = _U(kk)
-                if not fixed[k]:
-                    y[k] -= (1.0 / dscale[k] - 1.0) * R[k] / r0
+            if scaled and not fixed[k]:
+                # the row-scaled chord matrix D A0: its FB elimination (E phi in rhs) scales with it, so only the
+                # mass residual part -R/r0 of rhs is divided by D
+                y[k] -= (1.0 / dscale[k] - 1.0) * R[k] / r0
         _lu_solve_rows1(Fp, Fi, Fd, FvT, perm, y, work)
         if reuse and ap0.shape[0] > 0:
             # a chord step: the columns of cells that crossed the cavitation boundary since the factorisation are
@@ -1052,12 +1065,12 @@ def full_step_newton(p, th, it, it_max, reuse, last, tol, p_crit, chord_start, c
             if nchg > 0:
                 low_rank_correct(y, nchg, cells, dap_w, dat_w, J0, Jt0, indptr, indices, fixed, Fp, Fi, Fd, FvT,
                                  perm, slot, cached, PT, count, ap0, at0, p0 / r0, 1.0 / r0)
-        recover_step(y, prim, phi, phia, phib, fixed, cavitation, p0, dp, dth)
         ldp = 0.0
         ldt = 0.0
         bad = False
-        for kk in range(n):
+        for kk in range(n):     # the step recovered and its norms in one pass
             k = _U(kk)
+            dp[k], dth[k] = _recover_cell(y[k], prim[k], phi[k], phia[k], phib[k], fixed[k], cavitation, p0)
             a = abs(dp[k])
             b = abs(dth[k])
             if a > ldp:

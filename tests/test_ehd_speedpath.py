@@ -77,6 +77,36 @@ def test_lean_node_fields_fill_what_the_residual_reads():
         assert np.array_equal(full[row], lean[row]), row
 
 
+def test_lean_node_fields_of_smooth_rigid_surfaces():
+    """node_fields(derivs=False) for smooth surfaces without a lining (its own short loop): the rows residual and
+    post_process read bit for bit as the full call (the general loop), for a piezoviscous compressible oil, and
+    for a constant-property oil against the Reynolds conductance rho h^3 / (12 eta) and squeeze rate written out;
+    a non-positive gap is reported (False) like the general loop does."""
+    from crankehd.ehd import film as K
+    b = Bearing(diameter=D, width=L, radial_clearance=C, grid=(30, 6))
+    rng = np.random.default_rng(1)
+    for oil in (Lubricant(viscosity=9.6e-3, density=850.0, piezoviscous=True, compressible=True),
+                Lubricant(viscosity=9.6e-3, density=850.0)):
+        film = S._Film(b, oil)
+        n = film.n
+        p = rng.uniform(-1e5, 5e7, n)
+        hr = C * (0.2 + rng.uniform(0.0, 1.0, n))
+        hr_dot, u_old, inv_dt = rng.normal(size=n) * 1e-3, rng.normal(size=n) * 1e-7, 1e4
+        args = (p, hr, hr_dot, u_old, inv_dt, 0.0, 0.0, b.roughness_gamma, b.asperity_k, b.composite_modulus,
+                film.lub_params)
+        full = np.zeros((K.N_FIELDS, n))
+        lean = np.full((K.N_FIELDS, n), np.nan)
+        assert K.node_fields(*args, full, 0.0, True) and K.node_fields(*args, lean, 0.0, False)
+        for row in (K.F_H, K.F_HT, K.F_G, K.F_RHO, K.F_HD, K.F_PB, K.F_ETA):
+            assert np.array_equal(full[row], lean[row]), row
+    # constant properties (the last oil): the written-out formulas
+    np.testing.assert_allclose(lean[K.F_G], 850.0 * hr ** 3 / (12.0 * 9.6e-3), rtol=1e-14)
+    np.testing.assert_allclose(lean[K.F_HD], hr_dot + (hr - hr - u_old) * inv_dt, rtol=1e-14)
+    assert np.array_equal(lean[K.F_H], hr) and np.all(lean[K.F_PB] == 0.0)
+    hr[3] = -1e-9
+    assert not K.node_fields(p, hr, hr_dot, u_old, inv_dt, 0.0, 0.0, b.roughness_gamma, b.asperity_k,
+                             b.composite_modulus, film.lub_params, lean, 0.0, False)
+
 
 def test_flat_pressure_flow_factor_tail_keeps_the_film_conductance_slope():
     """Past pressure_flow_factor_flat_above (H dphi_x/dH < 2^-56) node_fields drops phi_x's slope and skips its

@@ -165,12 +165,15 @@ def node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_sta
 
     ``sfw`` = Vr_journal - Vr_shell weights the shear flow factor (row F_SF = sigma sfw phi_s(h/sigma), m).
     ``derivs`` False fills only what :func:`residual` and :func:`post_process` read (F_H, F_HT, F_G, F_RHO, F_HD,
-    F_PB, F_ETA, F_SF), for chord iterations: the derivative rows keep their old values.
+    F_PB, F_ETA, F_SF), for chord iterations: the derivative rows keep their old values (smooth surfaces without a
+    lining: :func:`_lean_fields_smooth_rigid`).
 
     The lining (Winkler compliance ``winkler`` m/Pa) deforms under fluid plus asperity pressure:
     ``h = hr + winkler (p + p_b(h))`` solved per cell by Newton (monotone in h since dp_b/dh <= 0).
     Returns False if a gap is not positive where the surfaces are smooth.
     """
+    if not derivs and sigma <= 0.0 and not winkler > 0.0:
+        return _lean_fields_smooth_rigid(p, hr, hr_dot, u_old, inv_dt, lub, F)
     n = p.shape[0]
     contact = sigma > 0.0 and k_gt > 0.0 and e_star > 0.0
     h_free = F52_TABLE_END * sigma      # F_5/2 = 0 (exactly, with its slope) from there on (contact module)
@@ -266,6 +269,32 @@ def node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_sta
             F[F_SF_DP, k] = sfw * dphs * dh_dp
             F[F_SF_DHR, k] = sfw * dphs * dh_dhr
         # (sfw = 0: the rows are not read, assemble/residual get ud = 0)
+    return ok
+
+
+@njit(cache=True)
+def _lean_fields_smooth_rigid(p, hr, hr_dot, u_old, inv_dt, lub, F):
+    """The lean fields of :func:`node_fields` for smooth surfaces (sigma <= 0) without a lining (h = hr, p_b = 0,
+    h_T = h, phi_x = 1): its operations, bit for bit, in a loop short enough for the compiler (measured on the
+    arrays of a chord iteration of the benchmark orbit, 90x24: 6.7 us against 12.3 us in the general loop)."""
+    ok = True
+    for kk in range(p.shape[0]):
+        k = _U(kk)
+        eta = viscosity_value(p[k], lub)
+        rho = density_value(p[k], lub)
+        h = hr[k]
+        if h <= 0.0:
+            ok = False
+            h = 1e-300
+        hT, dhT, phx = h, 1.0, 1.0
+        c12 = 1.0 / (12.0 * eta)
+        F[F_H, k] = h
+        F[F_HT, k] = hT
+        F[F_G, k] = rho * phx * hT ** 3 * c12
+        F[F_RHO, k] = rho
+        F[F_HD, k] = dhT * (hr_dot[k] + (h - hr[k] - u_old[k]) * inv_dt)
+        F[F_PB, k] = 0.0
+        F[F_ETA, k] = eta
     return ok
 
 

@@ -77,6 +77,36 @@ def test_lean_node_fields_fill_what_the_residual_reads():
         assert np.array_equal(full[row], lean[row]), row
 
 
+def test_lean_node_fields_of_smooth_rigid_surfaces():
+    """node_fields(derivs=False) for smooth surfaces without a lining (its own short loop): the rows residual and
+    post_process read bit for bit as the full call (the general loop), for a piezoviscous compressible oil, and
+    for a constant-property oil against the Reynolds conductance rho h^3 / (12 eta) and squeeze rate written out;
+    a non-positive gap is reported (False) like the general loop does."""
+    from crankehd.ehd import film as K
+    b = Bearing(diameter=D, width=L, radial_clearance=C, grid=(30, 6))
+    rng = np.random.default_rng(1)
+    for oil in (Lubricant(viscosity=9.6e-3, density=850.0, piezoviscous=True, compressible=True),
+                Lubricant(viscosity=9.6e-3, density=850.0)):
+        film = S._Film(b, oil)
+        n = film.n
+        p = rng.uniform(-1e5, 5e7, n)
+        hr = C * (0.2 + rng.uniform(0.0, 1.0, n))
+        hr_dot, u_old, inv_dt = rng.normal(size=n) * 1e-3, rng.normal(size=n) * 1e-7, 1e4
+        args = (p, hr, hr_dot, u_old, inv_dt, 0.0, 0.0, b.roughness_gamma, b.asperity_k, b.composite_modulus,
+                film.lub_params)
+        full = np.zeros((K.N_FIELDS, n))
+        lean = np.full((K.N_FIELDS, n), np.nan)
+        assert K.node_fields(*args, full, 0.0, True) and K.node_fields(*args, lean, 0.0, False)
+        for row in (K.F_H, K.F_HT, K.F_G, K.F_RHO, K.F_HD, K.F_PB, K.F_ETA):
+            assert np.array_equal(full[row], lean[row]), row
+    # constant properties (the last oil): the written-out formulas
+    np.testing.assert_allclose(lean[K.F_G], 850.0 * hr ** 3 / (12.0 * 9.6e-3), rtol=1e-14)
+    np.testing.assert_allclose(lean[K.F_HD], hr_dot + (hr - hr - u_old) * inv_dt, rtol=1e-14)
+    assert np.array_equal(lean[K.F_H], hr) and np.all(lean[K.F_PB] == 0.0)
+    hr[3] = -1e-9
+    assert not K.node_fields(p, hr, hr_dot, u_old, inv_dt, 0.0, 0.0, b.roughness_gamma, b.asperity_k,
+                             b.composite_modulus, film.lub_params, lean, 0.0, False)
+
 
 def test_flat_pressure_flow_factor_tail_keeps_the_film_conductance_slope():
     """Past pressure_flow_factor_flat_above (H dphi_x/dH < 2^-56) node_fields drops phi_x's slope and skips its
@@ -320,3 +350,34 @@ def test_lining_deflection_with_and_without_asperity_load():
     np.testing.assert_allclose(h, hr + w * (p + pb), rtol=0.0, atol=1e-14 * C)
     free = hr + w * p >= F52_TABLE_END * sigma
     assert 0 < free.sum() < n and np.all(pb[free] == 0.0) and np.all(pb[~free & (h < 3 * sigma)] > 0.0)
+
+
+def test_fb_cell_matches_the_fischer_burmeister_formulas():
+    """film._fb_cell (with its shortcuts for the full-film and cavitated states) against the Fischer-Burmeister
+    function written out in numpy, phi(a, b) = a + b - sqrt(a^2 + b^2), phi_a = 1 - a/r, phi_b = 1 - b/r
+    (Fischer 1992, Optimization 24: 269-284), a = (p - p_cav)/p0, b = 1 - theta; bit for bit, on random cells
+    and on the exact states theta = 1 and p = p_cav with their neighbours one ulp off."""
+    from crankehd.ehd import film as K
+
+    rng = np.random.default_rng(5)
+    p0, p_cav = 2.0e6, 1.0e4
+    p = np.concatenate([p_cav + p0 * rng.uniform(-0.5, 3.0, 200), p_cav + p0 * rng.uniform(1e-6, 3.0, 100),
+                        np.full(100, p_cav), np.nextafter(np.full(20, p_cav), np.inf), [p_cav, p_cav + 1.0]])
+    th = np.concatenate([rng.uniform(0.0, 1.2, 200), np.ones(100), rng.uniform(0.0, 1.0, 100),
+                         np.nextafter(np.ones(20), 0.0), [1.0, 1.0]])
+    for use_min in (False, True):
+        for k in range(p.size):
+            a = np.float64(p[k] - p_cav) / p0
+            b = np.float64(1.0) - th[k]
+            r = np.sqrt(a * a + b * b)
+            phi = a + b - r
+            if use_min:
+                phi, pa, pb = (a, 1.0, 0.0) if a < b else (b, 0.0, 1.0)
+            elif r > 0.0:
+                pa, pb = 1.0 - a / r, 1.0 - b / r
+            else:
+                pa = pb = 1.0 - 1.0 / np.sqrt(2.0)
+            got = K._fb_cell(p[k], th[k], False, p_cav, p0, True, use_min)
+            bits = np.array([got[0], got[1], got[2], got[4]]).view(np.int64)     # bit for bit, signs of 0 too
+            ref = np.array([phi, pa, pb, phi * phi], dtype=np.float64).view(np.int64)
+            assert np.array_equal(bits, ref) and got[3] == (abs(pb) >= abs(pa)), (k, use_min, got)

@@ -19,8 +19,8 @@ package / module               job
 :mod:`~.cli`                   the ``crankehd`` command
 =============================  ====================================================================================
 
-``errors``, ``validate``, ``io`` and ``numba_cache`` are small shared helpers (error types, input checks,
-atomic writes, the Numba cache guard).
+``errors``, ``validate``, ``io``, ``numba_cache`` and ``blas`` are small shared helpers (error types, input
+checks, atomic writes, the Numba cache guard, the BLAS on one thread).
 SI units everywhere inside; crank angles in degrees only in ``*_deg`` names.
 """
 

@@ -15,10 +15,26 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..blas import one_blas_thread
 from ..errors import ConvergenceError, InputError
 from ._kernels import adjoint, modal, nodes, reynolds
 from ._kernels.fixed_lu import FixedPatternLU
 from ._tangent import _lu_solve_transposed
+
+
+def _gap(V, a, hr_rigid, u_old_total, hr, u_old, u):
+    """u = V a (m) per cell; hr = hr_rigid + u, u_old = u_old_total - u (the film's gap and history at frozen u)."""
+    np.dot(V, a, out=u)
+    np.add(hr_rigid, u, out=hr)
+    np.subtract(u_old_total, u, out=u_old)
+
+
+def _residual(V, s, p, pb, a, r):
+    """r = s * (V^T (p + p_b)) - a (m), the amplitude residual; returns max |r|."""
+    np.dot(V.T, p + pb, out=r)
+    r *= s
+    r -= a
+    return float(np.max(np.abs(r)))
 
 
 class ModalCoupling:
@@ -77,7 +93,7 @@ class ModalCoupling:
         r, r_prev = self._modal_r, None
         last, size, halvings = np.inf, np.inf, 0
         for _ in range(o.compliance_max_outer):
-            modal.modal_gap(V, a, ctx["hr_rigid"], ctx["u_old_total"], hr, u_old, u)
+            _gap(V, a, ctx["hr_rigid"], ctx["u_old_total"], hr, u_old, u)
             try:
                 p1, th1, lu, it, edge = self.solve_robust(ctx, p, th)
             except (ConvergenceError, InputError):
@@ -91,7 +107,7 @@ class ModalCoupling:
                 continue
             p, th = p1, th1
             self.n_modal_outer += 1
-            size = modal.modal_residual(V, s, p, self.F[nodes.F_PB], a, r)
+            size = _residual(V, s, p, self.F[nodes.F_PB], a, r)
             if size <= tol * max(1.0, float(np.max(np.abs(u))) / self.b.radial_clearance):
                 self._modal_a, self._modal_u, self._modal_x, self._modal_hist = a, u, x, hist
                 self.u_dense = u
@@ -174,9 +190,11 @@ class ModalCoupling:
         reynolds.assemble(p, th, F, nodes.D_HR, False, self.nb, self.pos, self.nz, self.ds, self.dz, ctx["um"],
                           ctx["inv_dt"], ctx["rt_old"], self.b.ambient_pressure, self.sealed, np.zeros(n), Jhr,
                           np.zeros_like(self.J), ctx["ud"])
-        Xq, Xa = np.empty((nf + k, 8)), np.empty((nf + k, k))
+        Xq, comb = np.empty((nf + k, 8)), np.empty((n, nf + k))
         modal.modal_partials(np.ascontiguousarray(W), Jhr, self.indptr, self.indices, fixed, F, th, self.dhr_dq,
-                             self.nvec, V, ghr, nf, self.ds * self.dz, ctx["inv_dt"], ctx["r0"], Xq, Xa)
+                             self.nvec, V, ghr, nf, self.ds * self.dz, ctx["inv_dt"], ctx["r0"], Xq, comb)
+        with one_blas_thread():
+            Xa = comb.T @ V
         spin = self._friction_tangent(ctx, p, th, W, Jhr, parts)[2] if friction else None
         self._modal_H = np.linalg.inv(np.eye(k) - s[:, None] * Xa[nf:])
         self.n_modal_jacobian += 1

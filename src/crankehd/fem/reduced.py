@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
+from ..blas import one_blas_thread
 from ..errors import InputError
 from ..io import atomic_write
 from ..geometry import INTERFACE_NAMES, CrankshaftGeometry, build_solid, load_geometry
@@ -35,17 +36,10 @@ FIXED_INTERFACE_METHOD = "ritz"  # see crankehd.fem.cms.craig_bampton
 
 
 def _blas_single_thread():
-    """Context limiting OpenBLAS to one thread (threadpoolctl, if installed).
-
-    The dense products of the reduction are small (n_dofs x 66); on a 2-core machine shared by other jobs,
-    OpenBLAS's two spinning threads made them several times slower (measured: benchmarks/RESULTS.md).
-    """
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # optional: without it the BLAS keeps its default threads
-        import contextlib
-        return contextlib.nullcontext()
-    return threadpool_limits(limits=1, user_api="blas")
+    """Context limiting OpenBLAS to one thread. Why: the dense products of the reduction are small (n_dofs x 66);
+    on a 2-core machine shared by other jobs, OpenBLAS's two spinning threads made them several times slower
+    (measured: benchmarks/RESULTS.md)."""
+    return one_blas_thread()
 
 
 def cache_dir() -> Path:

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..blas import on_one_blas_thread
 from ..errors import InputError
 from ..validate import check_range
 from .balances import energy_balance, force_balance, model_bearings
@@ -303,6 +304,7 @@ class ProgressBar:
         self.stream.flush()
 
 
+@on_one_blas_thread
 def run_cycles(engine, speed_rpm, curve, *, law="ehd", settings=None, out_dir=None, progress=False,
                model_path="", pressure_label="", on_cycle=None, reduced=None, housing=None, clear_old=False,
                meta_extra=None, checkpoint=False, resume=False):

@@ -18,6 +18,7 @@ from __future__ import annotations
 import itertools
 import time
 
+from ..blas import one_blas_thread
 from ..errors import InputError
 
 #: Relative film cost of an outer bearing (first and last) against an inner one (1.0): the outer journals tilt
@@ -43,7 +44,8 @@ def _film_worker(fd):
         signal.signal(sig, lambda signum, frame: os._exit(128 + signum))
     conn = Connection(fd)
     try:
-        _serve(conn)
+        with one_blas_thread():  # beside the parent's process on the other core (crankehd.blas)
+            _serve(conn)
     except (EOFError, OSError):  # the parent went away (interrupted, or ended): nothing to answer any more
         pass
 

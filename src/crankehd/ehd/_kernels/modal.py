@@ -1,9 +1,7 @@
-"""The modal compliance's coupling with the film (Numba kernels): amplitude residual, gap update, the adjoint's
-right-hand sides and the outputs' partial derivatives with respect to the journal state and the amplitudes.
-
-Single-threaded loops on purpose: the products are small (n cells x k <= ~100 modes), and on a shared 2-core machine
-OpenBLAS's spinning threads made the same numpy products 10-100x slower (measured on the benchmark orbit).
-See ``docs/theory.md`` (reduced compliance).
+"""The modal compliance's coupling with the film (Numba kernels): the adjoint's right-hand sides and the outputs'
+partial derivatives with respect to the journal state and, per cell, the gap. The dense products with the modes
+(V a, V^T p, comb^T V) are BLAS calls of the caller (:mod:`crankehd.ehd._modal`): at k ~ 200 modes BLAS's blocked
+product is 3x the speed of a loop here. See ``docs/theory.md`` (reduced compliance).
 """
 
 from __future__ import annotations
@@ -13,53 +11,6 @@ from numba import njit
 
 from .lu_numeric import _U
 from .nodes import D_HR, D_P, F_PHI, F_RHO
-
-
-@njit(cache=True)
-def modal_gap(V, a, hr_rigid, u_old_total, hr, u_old, u):
-    """u = V a (m) per cell; hr = hr_rigid + u, u_old = u_old_total - u (the film's gap and history at frozen u)."""
-    n, k = V.shape
-    for cc in range(n):
-        c = _U(cc)
-        acc = 0.0
-        for jj in range(k):
-            j = _U(jj)
-            acc += V[c, j] * a[j]
-        u[c] = acc
-        hr[c] = hr_rigid[c] + acc
-        u_old[c] = u_old_total[c] - acc
-
-
-@njit(cache=True)
-def modal_residual(V, s, p, pb, a, r):
-    """r = s * (V^T (p + p_b)) - a (m), the amplitude residual; returns max |r|."""
-    n, k = V.shape
-    for jj in range(k):
-        r[_U(jj)] = 0.0
-    for cc in range(n):
-        c = _U(cc)
-        load = p[c] + pb[c]
-        for jj in range(k):
-            j = _U(jj)
-            r[j] += V[c, j] * load
-    size = 0.0
-    for jj in range(k):
-        j = _U(jj)
-        r[j] = s[j] * r[j] - a[j]
-        size = max(size, abs(r[j]))
-    return size
-
-
-@njit(cache=True)
-def matvec_add(H, r, a):
-    """a += H r (H (k, k))."""
-    k = r.shape[0]
-    for ii in range(k):
-        i = _U(ii)
-        acc = 0.0
-        for jj in range(k):
-            acc += H[i, _U(jj)] * r[_U(jj)]
-        a[i] += acc
 
 
 @njit(cache=True)
@@ -82,9 +33,10 @@ def modal_adjoint_rhs(prim_p, phia, phib, fixed, cavitation, p0, F, nvec, V, nf,
 
 
 @njit(cache=True)
-def modal_partials(W, Jhr, indptr, indices, fixed, F, theta, dhr_dq, nvec, V, ghr, nf, area, inv_dt, r0, Xq, Xa):
+def modal_partials(W, Jhr, indptr, indices, fixed, F, theta, dhr_dq, nvec, V, ghr, nf, area, inv_dt, r0, Xq, comb):
     """The outputs' (columns of the adjoint W (n, m), m = nf + k: forces, [friction torque,] modal loads) partial
-    derivatives at frozen amplitudes: Xq (m, 8) d/d(q, qd) and Xa (m, k) d/da.
+    derivatives at frozen amplitudes: Xq (m, 8) d/d(q, qd), and comb (n, m) d/dh per cell (the gap and, through
+    1/dt, its rate), so that ``Xa = comb^T V`` (m, k) is d/da (a product left to the caller's BLAS).
 
     Per cell c: ``d/dh_c = direct_c - (Jhr^T Wz)_c / r0`` (Wz: W with the feed rows zeroed; direct: the outputs'
     own gap derivative, dp_b/dh_r times the direction, or ghr for the friction torque) and ``d/dhdot_c = -rate_c
@@ -95,10 +47,7 @@ def modal_partials(W, Jhr, indptr, indices, fixed, F, theta, dhr_dq, nvec, V, gh
         i = _U(ii)
         for b in range(8):
             Xq[i, b] = 0.0
-        for jj in range(k):
-            Xa[i, _U(jj)] = 0.0
     gap = np.empty(m)
-    comb = np.empty(m)
     for cc in range(n):
         c = _U(cc)
         for ii in range(m):
@@ -127,10 +76,4 @@ def modal_partials(W, Jhr, indptr, indices, fixed, F, theta, dhr_dq, nvec, V, gh
                 d = dhr_dq[c, b]
                 Xq[i, b] += g * d
                 Xq[i, 4 + b] += sq * d
-            comb[i] = g + inv_dt * sq
-        for ii in range(m):
-            i = _U(ii)
-            w = comb[i]
-            for jj in range(k):
-                j = _U(jj)
-                Xa[i, j] += w * V[c, j]
+            comb[c, i] = g + inv_dt * sq

@@ -51,7 +51,8 @@ class AdjointTangent:
         us = self.radius * ctx["omega_s"]
         o = postprocess.post_process(p, th, F, self.nz, self.nt, self.ds, self.dz, self.radius, self.angle, self.zc, uj,
                                      us, b.roughness, b.boundary_friction, ctx["fixed"], b.cavitation_pressure,
-                                     self.sfw, self.tau_l0, self.gamma_l, self.n_l)
+                                     self.sfw, self.tau_l0, self.gamma_l, self.n_l, self.k_surf[3],
+                                     self.k_surf[4])
         fixed = ctx["fixed"]
         supply_mass = nodes.masked_sum(self.R, fixed)
         imin = int(o[10])
@@ -64,7 +65,7 @@ class AdjointTangent:
             friction_torque_full_film=o[8],
             friction_power=-(tj * ctx["omega_j"] + ts * ctx["omega_s"]),
             min_film_thickness=o[9], min_film_angle=float(self.angle[imin // self.nz]),
-            min_film_z=float(self.zc[imin % self.nz]), max_pressure=o[11], max_asperity_pressure=o[12],
+            min_film_z=float(o[18]), max_pressure=o[11], max_asperity_pressure=o[12],
             asperity_load=float(np.hypot(o[16], o[17])), fluid_force=o[14:16].copy(),
             asperity_force=o[16:18].copy(),
             supply_flow=supply_mass / self.rho0, side_flow=edge / self.rho0, iterations=iterations)

@@ -20,8 +20,10 @@ class EvaluationResult:
     friction_torque_full_film (N m, MAGNITUDE, the classical table convention: Couette shear over the whole
     circumference + the journal-side Poiseuille term, no fill-fraction weighting); friction_power (W,
     dissipated, -(T_journal omega_journal + T_shell omega_shell)); fluid_force, asperity_force (2,) N;
-    min_film_thickness (m) with min_film_angle (rad) and min_film_z (m);
-    max_pressure (Pa, gauge film pressure); max_asperity_pressure (Pa); asperity_load (N, magnitude of the
+    min_film_thickness (m) with min_film_angle (rad) and min_film_z (m), the thinnest of the cell centres and of
+    the two axial edges (there extrapolated linearly from the two edge cells: a tilted journal's thinnest film is
+    at an edge); max_pressure (Pa, gauge film pressure, cell centres); max_asperity_pressure (Pa, cell centres and
+    the edges' films); asperity_load (N, magnitude of the
     asperity force); supply_flow (m^3/s into the film from feed cells) and side_flow (m^3/s out of both edges);
     stiffness (4, 4) and damping (4, 4) (see module docstring); iterations (Newton); fields (dict of (n_circ,
     n_axial) arrays p (Pa), theta, h (m), asperity_pressure (Pa) and deformation (m: the bore surface's radial

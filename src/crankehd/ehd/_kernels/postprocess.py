@@ -13,6 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ..contact import asperity_pressure
 from ..lubricant import C_ROELANDS_ALPHA, C_VISCOSITY, viscosity_kernel, viscosity_kernel_at
 from ..roughness import shear_stress_factor_values, shear_stress_factors
 from .nodes import D_HR, D_P, F_DHDHR, F_DHDP, F_ETA, F_H, F_PB
@@ -70,13 +71,16 @@ def wall_stresses(pk, th, h, eta, dpds, du, sigma, sfw, tau_l0, gamma_l, n_l):
 
 @njit(cache=True)
 def post_process(p, theta, F, nz, nt, ds, dz, radius, angle, zc, uj, us, sigma, mu_b, fixed, p_cav, sfw=0.0,
-                 tau_l0=0.0, gamma_l=0.0, n_l=2.0):
+                 tau_l0=0.0, gamma_l=0.0, n_l=2.0, k_gt=0.0, e_star=0.0):
     """Integrated outputs. Returns a float array:
 
     0 Fx, 1 Fy, 2 Mx, 3 My (pressure + asperity, on the journal), 4 journal fluid torque, 5 journal asperity
     torque, 6 shell fluid torque, 7 shell asperity torque, 8 full-film (table) friction torque magnitude,
     9 min h, 10 index of min h, 11 max p, 12 max p_b, 13 asperity load, 14 fluid load x, 15 fluid load y,
-    16 asperity force x, 17 asperity force y.
+    16 asperity force x, 17 asperity force y, 18 axial position of min h (m).
+
+    The film's extremes include the two axial edges (:func:`edge_extremes`): min h and max p_b are those of the
+    cell centres and of the edges.
     Torques are about +z. Fluid shear: Couette part weighted by theta (streamers carry the shear), the
     Poiseuille part from the pressure gradient; Patir-Cheng shear stress factors phi_f, phi_fp when rough, and
     phi_fs with the weight ``sfw`` = Vr_journal - Vr_shell (combined phi_fs = Vr1 phi_fs - Vr2 phi_fs, Patir &
@@ -97,7 +101,7 @@ def post_process(p, theta, F, nz, nt, ds, dz, radius, angle, zc, uj, us, sigma, 
     capped with theta = 1. ``tau_l0 <= 0``: no limit, the arithmetic of the Newtonian case unchanged.
     """
     n = p.shape[0]
-    out = np.zeros(18)
+    out = np.zeros(19)
     area = ds * dz
     du = uj - us
     hmin = 1e300
@@ -153,7 +157,34 @@ def post_process(p, theta, F, nz, nt, ds, dz, radius, angle, zc, uj, us, sigma, 
     out[10] = imin
     out[11] = pmax
     out[12] = pbmax
+    out[18] = zc[imin % nz]
+    edge_extremes(F, nz, nt, dz, sigma, k_gt, e_star, out)
     return out
+
+
+@njit(cache=True)
+def edge_extremes(F, nz, nt, dz, sigma, k_gt, e_star, out):
+    """The film at the two axial edges z = -L/2, +L/2 into the extremes of :func:`post_process`'s ``out``: h
+    extrapolated linearly from the two cells next to the edge (second order in dz for a smooth gap), the
+    asperity pressure of that h (Greenwood-Tripp, when ``sigma``, ``k_gt`` and ``e_star`` are > 0). Why: a tilted journal's
+    thinnest film is at an edge, and a cell centre half a cell inside it reads the tilt times dz/2 too thick
+    (on 24 axial cells of a 35 mm bearing at 1.2 mrad, 0.9 um). Fewer than two axial cells: nothing."""
+    if nz < 2:
+        return
+    half = 0.5 * nz * dz
+    for i in range(nt):
+        for side in range(2):
+            j0 = 0 if side == 0 else nz - 1
+            j1 = 1 if side == 0 else nz - 2
+            h = 1.5 * F[F_H, i * nz + j0] - 0.5 * F[F_H, i * nz + j1]
+            if h < out[9]:
+                out[9] = h
+                out[10] = i * nz + j0
+                out[18] = -half if side == 0 else half
+            if k_gt > 0.0 and sigma > 0.0 and e_star > 0.0:
+                pb = asperity_pressure(h, sigma, k_gt, e_star)[0]
+                if pb > out[12]:
+                    out[12] = pb
 
 
 @njit(cache=True)

@@ -27,6 +27,7 @@ def main():
     g = load_block(REFERENCE_ENGINE)
     t0 = time.perf_counter()
     fe, interfaces = build_block_fe(g, a.mesh_size, a.bore_mesh_size)
+    fe.release_ngsolve()
     t_build = time.perf_counter() - t0
     ops, timings = bc.bore_operators(fe, bc.held_interfaces(fe, interfaces, g), g, a.harmonics, a.legendre)
     t_total = time.perf_counter() - t0

@@ -23,7 +23,7 @@ from .interfaces import make_interface
 from .model import FEModel, assemble
 
 DEFAULT_BLOCK_MESH_SIZE = 0.025  # m, tets in the walls, deck and barrels
-DEFAULT_BORE_MESH_SIZE = 0.008  # m, tets in the caps and shell backs (the bore surfaces)
+DEFAULT_BORE_MESH_SIZE = 0.006  # m, tets in the caps and shell backs (the bore surfaces)
 
 
 def block_axis_points(g: BlockGeometry) -> dict:

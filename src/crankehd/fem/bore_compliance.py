@@ -401,6 +401,7 @@ def block_bore_operators(engine, mesh_size: float | None = None, bore_mesh_size:
         except (OSError, KeyError, ValueError):
             pass  # a damaged cache file is rebuilt
     fe, interfaces = build_block_fe(g, mesh_size, bore_mesh_size)
+    fe.release_ngsolve()
     ops, _ = bore_operators(fe, held_interfaces(fe, interfaces, g), g, n_harmonics, legendre_degree)
     if cache:
         path.parent.mkdir(parents=True, exist_ok=True)

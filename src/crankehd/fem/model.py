@@ -64,6 +64,12 @@ class FEModel:
     def n_dofs(self) -> int:
         return self.M.shape[0]
 
+    def release_ngsolve(self) -> None:
+        """Drop the NGsolve objects (mesh, spaces, assembled forms; the eigen-solver's only): a static solve on the
+        scipy matrices does not need them, and on a 272 k dof block they hold about a GB."""
+        for key in ("mesh", "ngmesh", "K", "M", "fes", "perm"):
+            self.ng.pop(key, None)
+
     def surface_trigs3(self) -> np.ndarray:
         """The 6-node surface triangles split into 4 flat 3-node triangles (for areas and drawing)."""
         t = self.trigs6  # corners 0,1,2; mid-nodes 3 (0-1), 4 (1-2), 5 (2-0)

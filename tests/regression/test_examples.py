@@ -98,7 +98,7 @@ def test_cycle(monkeypatch, capsys, tmp_path):
     # baseline 793.4 W (--quick: the first 360 deg after a 30 deg run-in, flexible crank, 36x9, 1 deg, the
     # default's transient film energy equation, flywheel and pulley; the whole first cycle after 90 deg gave
     # 815.7 W and took 67-85 s of the suite); printed to 0.1 W. The first cycle holds the bore at the supply
-    # temperature (FilmEnergy.cycle_start; 781.8 W with the bore per cell on the 95 C housing); 792.7 W since the
+    # temperature (FilmEnergy.cycle_start; 781.8 W with the bore per cell on the 95 C housing); 789.7 W since the
     # minimum film includes the edges' (793.4 before: the step rule, driven by the minimum film, halves more steps)
-    assert total_friction_power(out) == pytest.approx(792.7, abs=0.2)
+    assert total_friction_power(out) == pytest.approx(789.7, abs=0.2)
     assert (tmp_path / "film.parquet").exists() and (tmp_path / "summary.json").exists()

@@ -50,3 +50,21 @@ def test_the_peak_asperity_pressure_includes_the_edge_film():
     p_edge = float(asperity_pressure_np(h_edge, SIGMA, b.asperity_k, b.composite_modulus)[0])
     assert r.max_asperity_pressure == pytest.approx(p_edge, rel=1e-12)
     assert r.max_asperity_pressure > 1.05 * float(np.max(r.fields["asperity_pressure"]))
+
+
+def test_the_edge_film_on_a_compliant_shell_solves_the_local_law_at_ambient_pressure():
+    """Winkler shell (housing compliance w): at the edge the film pressure is ambient (0), so the edge film is
+    h = h_rigid,edge + w p_b(h) with h_rigid,edge = c - e - tilt_y L / 2 in closed form; the cells inside, loaded
+    by the film pressure, stand further open."""
+    w = 1e-13
+    b = _bearing((90, 12), rough=True)
+    b = Bearing(**{**{f: getattr(b, f) for f in ("diameter", "width", "radial_clearance", "grid", "roughness",
+                                                 "asperity_k", "composite_modulus")}, "housing_compliance": w})
+    e, tilt = 0.9 * C, 0.1 * C / (L / 2) - 1e-3 * C / L
+    r = FilmSolver(b, Lubricant(viscosity=9.6e-3, density=850.0)).evaluate(-e, 0.0, 0.0, 0.0, 5.0,
+                                                                             tilt=(0.0, tilt), tangent=False)
+    h = r.min_film_thickness
+    p_b = float(asperity_pressure_np(h, SIGMA, b.asperity_k, b.composite_modulus)[0])
+    assert p_b > 1e6
+    assert h == pytest.approx(C - e - tilt * L / 2 + w * p_b, rel=1e-9)
+    assert r.max_asperity_pressure == pytest.approx(p_b, rel=1e-12)

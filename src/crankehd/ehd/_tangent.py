@@ -51,8 +51,8 @@ class AdjointTangent:
         us = self.radius * ctx["omega_s"]
         o = postprocess.post_process(p, th, F, self.nz, self.nt, self.ds, self.dz, self.radius, self.angle, self.zc, uj,
                                      us, b.roughness, b.boundary_friction, ctx["fixed"], b.cavitation_pressure,
-                                     self.sfw, self.tau_l0, self.gamma_l, self.n_l, self.k_surf[3],
-                                     self.k_surf[4])
+                                     ctx["hr"], self.sfw, self.tau_l0, self.gamma_l, self.n_l, self.k_surf[3],
+                                     self.k_surf[4], ctx["winkler"], b.ambient_pressure)
         fixed = ctx["fixed"]
         supply_mass = nodes.masked_sum(self.R, fixed)
         imin = int(o[10])

@@ -70,8 +70,8 @@ def wall_stresses(pk, th, h, eta, dpds, du, sigma, sfw, tau_l0, gamma_l, n_l):
 
 
 @njit(cache=True)
-def post_process(p, theta, F, nz, nt, ds, dz, radius, angle, zc, uj, us, sigma, mu_b, fixed, p_cav, sfw=0.0,
-                 tau_l0=0.0, gamma_l=0.0, n_l=2.0, k_gt=0.0, e_star=0.0):
+def post_process(p, theta, F, nz, nt, ds, dz, radius, angle, zc, uj, us, sigma, mu_b, fixed, p_cav, hr, sfw=0.0,
+                 tau_l0=0.0, gamma_l=0.0, n_l=2.0, k_gt=0.0, e_star=0.0, winkler=0.0, p_edge=0.0):
     """Integrated outputs. Returns a float array:
 
     0 Fx, 1 Fy, 2 Mx, 3 My (pressure + asperity, on the journal), 4 journal fluid torque, 5 journal asperity
@@ -79,8 +79,9 @@ def post_process(p, theta, F, nz, nt, ds, dz, radius, angle, zc, uj, us, sigma, 
     9 min h, 10 index of min h, 11 max p, 12 max p_b, 13 asperity load, 14 fluid load x, 15 fluid load y,
     16 asperity force x, 17 asperity force y, 18 axial position of min h (m).
 
-    The film's extremes include the two axial edges (:func:`edge_extremes`): min h and max p_b are those of the
-    cell centres and of the edges.
+    The film's extremes include the two axial edges (:func:`edge_extremes`; ``hr`` the cells' gap without the
+    local deformation, ``winkler`` the local compliance (m/Pa), ``p_edge`` the edges' pressure): min h and max p_b
+    are those of the cell centres and of the edges.
     Torques are about +z. Fluid shear: Couette part weighted by theta (streamers carry the shear), the
     Poiseuille part from the pressure gradient; Patir-Cheng shear stress factors phi_f, phi_fp when rough, and
     phi_fs with the weight ``sfw`` = Vr_journal - Vr_shell (combined phi_fs = Vr1 phi_fs - Vr2 phi_fs, Patir &
@@ -158,33 +159,47 @@ def post_process(p, theta, F, nz, nt, ds, dz, radius, angle, zc, uj, us, sigma, 
     out[11] = pmax
     out[12] = pbmax
     out[18] = zc[imin % nz]
-    edge_extremes(F, nz, nt, dz, sigma, k_gt, e_star, out)
+    edge_extremes(F, hr, nz, nt, dz, sigma, k_gt, e_star, winkler, p_edge, out)
     return out
 
 
 @njit(cache=True)
-def edge_extremes(F, nz, nt, dz, sigma, k_gt, e_star, out):
-    """The film at the two axial edges z = -L/2, +L/2 into the extremes of :func:`post_process`'s ``out``: h
-    extrapolated linearly from the two cells next to the edge (second order in dz for a smooth gap), the
-    asperity pressure of that h (Greenwood-Tripp, when ``sigma``, ``k_gt`` and ``e_star`` are > 0). Why: a tilted journal's
-    thinnest film is at an edge, and a cell centre half a cell inside it reads the tilt times dz/2 too thick
-    (on 24 axial cells of a 35 mm bearing at 1.2 mrad, 0.9 um). Fewer than two axial cells: nothing."""
+def edge_extremes(F, hr, nz, nt, dz, sigma, k_gt, e_star, winkler, p_edge, out):
+    """The film at the two axial edges z = -L/2, +L/2 into the extremes of :func:`post_process`'s ``out`` (min h,
+    its index and z; max p_b).
+
+    At an edge the film pressure is the ambient ``p_edge`` (the boundary condition), so the edge film solves the
+    cell's local law there: ``h = hr_e + winkler (p_edge + p_b(h))``, with the gap without the local deformation
+    ``hr_e`` (rigid gap, bore profile, non-local bore deformation: smooth) extrapolated linearly from the two
+    cells next to the edge (exact for a tilted rigid journal) and p_b Greenwood-Tripp's (when ``sigma``, ``k_gt``
+    and ``e_star`` are > 0). Why: a tilted journal's thinnest film is at an edge; the cell centre half a cell
+    inside reads it tilt dz / 2 too thick (24 axial cells of a 35 mm bearing at 1.2 mrad: 0.9 um). Fewer than two
+    axial cells: nothing."""
     if nz < 2:
         return
     half = 0.5 * nz * dz
+    contact = sigma > 0.0 and k_gt > 0.0 and e_star > 0.0
     for i in range(nt):
         for side in range(2):
             j0 = 0 if side == 0 else nz - 1
             j1 = 1 if side == 0 else nz - 2
-            h = 1.5 * F[F_H, i * nz + j0] - 0.5 * F[F_H, i * nz + j1]
+            hr_e = 1.5 * hr[i * nz + j0] - 0.5 * hr[i * nz + j1]
+            h = hr_e + winkler * p_edge
+            pb = 0.0
+            if contact:
+                for _ in range(50):
+                    pb, dpb = asperity_pressure(h, sigma, k_gt, e_star)
+                    dh = -(h - hr_e - winkler * (p_edge + pb)) / (1.0 - winkler * dpb)
+                    h += dh
+                    if abs(dh) <= 1e-15 * (abs(h) + sigma):
+                        break
+                pb = asperity_pressure(h, sigma, k_gt, e_star)[0]
             if h < out[9]:
                 out[9] = h
                 out[10] = i * nz + j0
                 out[18] = -half if side == 0 else half
-            if k_gt > 0.0 and sigma > 0.0 and e_star > 0.0:
-                pb = asperity_pressure(h, sigma, k_gt, e_star)[0]
-                if pb > out[12]:
-                    out[12] = pb
+            if pb > out[12]:
+                out[12] = pb
 
 
 @njit(cache=True)

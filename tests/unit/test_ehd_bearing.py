@@ -57,9 +57,12 @@ def test_soft_lining_lowers_peak_pressure():
     rigid = Bearing(diameter=D, width=L, radial_clearance=C, grid=(60, 12))
     soft = Bearing(diameter=D, width=L, radial_clearance=C, grid=(60, 12), lining_thickness=1e-3,
                    lining_modulus=20e9)
-    a = steady_state(rigid, oil, 0.95, 1600)
-    b = steady_state(soft, oil, 0.95, 1600)
-    assert b.max_pressure < a.max_pressure and b.min_film_thickness > a.min_film_thickness
+    a = steady_state(rigid, oil, 0.95, 1600, fields=True)
+    b = steady_state(soft, oil, 0.95, 1600, fields=True)
+    # inside the film (the cell centres); at the edges the pressure is ambient and the lining does not move
+    assert b.max_pressure < a.max_pressure
+    assert b.evaluation.fields["h"].min() > a.evaluation.fields["h"].min()
+    assert b.min_film_thickness == pytest.approx(a.min_film_thickness, rel=1e-12)
     # the deformation is u = compliance * p at the pressure peak
     ev = steady_state(soft, oil, 0.95, 1600, fields=True).evaluation
     f = ev.fields

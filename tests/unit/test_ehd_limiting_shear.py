@@ -86,11 +86,12 @@ def test_off_is_bitwise_newtonian():
     p = out.fields["p"].ravel()
     th = out.fields["theta"].ravel()
     fixed = np.zeros(p.size, dtype=bool)
+    hr = film.F[0].copy()   # (smooth and rigid: the gap is the film, only the edge extremes read it)
     old = postprocess.post_process(p, th, film.F, film.nz, film.nt, film.ds, film.dz, film.radius, film.angle, film.zc,
-                         R * OMEGA, R * 20.0, b.roughness, b.boundary_friction, fixed, b.cavitation_pressure,
+                         R * OMEGA, R * 20.0, b.roughness, b.boundary_friction, fixed, b.cavitation_pressure, hr,
                          film.sfw)
     new = postprocess.post_process(p, th, film.F, film.nz, film.nt, film.ds, film.dz, film.radius, film.angle, film.zc,
-                         R * OMEGA, R * 20.0, b.roughness, b.boundary_friction, fixed, b.cavitation_pressure,
+                         R * OMEGA, R * 20.0, b.roughness, b.boundary_friction, fixed, b.cavitation_pressure, hr,
                          film.sfw, film.tau_l0, film.gamma_l, film.n_l)
     assert np.array_equal(old, new)
     assert out.friction_torque_fluid == old[4] and out.friction_torque_shell_fluid == old[6]

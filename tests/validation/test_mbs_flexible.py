@@ -216,8 +216,8 @@ def test_edge_relief_profile_closed_form_and_in_the_film():
     """The shells' edge relief (engine TOML, declared): the cell values are the parabola
     depth ((|z| - (W/2 - L)) / L)^2 outside W/2 - L and 0 inside, on every bearing and angle; in the film the
     relief opens the gap by exactly its value: a centred journal tilted by 1 mrad (slow spin, so pressures and
-    lining deformation are negligible, < 10 nm) has its thinnest film at the edge cell,
-    c - tilt z_edge cos(pi / n_circ) + relief(z_edge)."""
+    lining deformation are negligible, < 10 nm) has its thinnest film at the edge, c - tilt (W/2) cos(pi / n_circ)
+    + the relief there."""
     from crankehd.engine import edge_relief_profile, engine_bearings, film_solvers
     engine = load_engine()
     mb = engine.main_bearings
@@ -236,11 +236,19 @@ def test_edge_relief_profile_closed_form_and_in_the_film():
     for b in (flat[4], relieved[4]):
         res = film_solvers([b], oil)[0].evaluate(0.0, 0.0, 0.0, 0.0, 1.0, tilt=(0.0, tilt))
         h.append(res.min_film_thickness)
-    z_edge = abs(relieved[4].cell_z()[0])
+    z_edge = relieved[4].width / 2
     c = mb.radial_clearance
-    # thinnest cell: the first circumferential cell centre, half a cell (pi / n_circ) from the tilt plane
-    assert h[0] == pytest.approx(c - tilt * z_edge * np.cos(np.pi / grid[0]), abs=1e-8)
-    assert h[1] - h[0] == pytest.approx(relieved[4].profile_array()[0, 0], abs=1e-8)
+    # thinnest film: on the first circumferential cell, half a cell (pi / n_circ) from the tilt plane; flat: at the
+    # edge; relieved: the least of the cell centres and the edge, where the relief is the edge film's quadratic
+    # extrapolation of the three edge cells' profile (the relief's slope meets the tilt 2.5 mm inside the edge)
+    tilt_gap = tilt * np.cos(np.pi / grid[0])
+    assert h[0] == pytest.approx(c - tilt_gap * z_edge, abs=1e-8)
+    prof = relieved[4].profile_array()[0]
+    z_cells = np.abs(relieved[4].cell_z())
+    edge_relief = (15 * prof[0] - 10 * prof[1] + 3 * prof[2]) / 8
+    candidates = np.r_[c - tilt_gap * z_cells + prof, c - tilt_gap * z_edge + edge_relief]
+    assert h[1] == pytest.approx(candidates.min(), abs=1e-8)
+    assert h[1] > h[0] + 0.5 * prof[0]
 
 
 def test_edge_relief_bad_input_names_the_field(tmp_path):

@@ -170,8 +170,9 @@ def edge_extremes(F, hr, nz, nt, dz, sigma, k_gt, e_star, winkler, p_edge, out):
 
     At an edge the film pressure is the ambient ``p_edge`` (the boundary condition), so the edge film solves the
     cell's local law there: ``h = hr_e + winkler (p_edge + p_b(h))``, with the gap without the local deformation
-    ``hr_e`` (rigid gap, bore profile, non-local bore deformation: smooth) extrapolated linearly from the two
-    cells next to the edge (exact for a tilted rigid journal) and p_b Greenwood-Tripp's (when ``sigma``, ``k_gt``
+    ``hr_e`` (rigid gap, bore profile, non-local bore deformation: smooth) extrapolated quadratically from the
+    three cells next to the edge (linearly from two when there are only two; exact for a tilted rigid journal and
+    for a parabolic edge relief reaching over the three cells) and p_b Greenwood-Tripp's (when ``sigma``, ``k_gt``
     and ``e_star`` are > 0). Why: a tilted journal's thinnest film is at an edge; the cell centre half a cell
     inside reads it tilt dz / 2 too thick (24 axial cells of a 35 mm bearing at 1.2 mrad: 0.9 um). Fewer than two
     axial cells: nothing."""
@@ -183,7 +184,11 @@ def edge_extremes(F, hr, nz, nt, dz, sigma, k_gt, e_star, winkler, p_edge, out):
         for side in range(2):
             j0 = 0 if side == 0 else nz - 1
             j1 = 1 if side == 0 else nz - 2
-            hr_e = 1.5 * hr[i * nz + j0] - 0.5 * hr[i * nz + j1]
+            if nz >= 3:   # quadratic through the three cells next to the edge (0.5, 1.5, 2.5 cells from it)
+                j2 = 2 if side == 0 else nz - 3
+                hr_e = (15.0 * hr[i * nz + j0] - 10.0 * hr[i * nz + j1] + 3.0 * hr[i * nz + j2]) / 8.0
+            else:
+                hr_e = 1.5 * hr[i * nz + j0] - 0.5 * hr[i * nz + j1]
             h = hr_e + winkler * p_edge
             pb = 0.0
             if contact:

@@ -90,6 +90,24 @@ def build_pattern(nt, nz, sealed):
 
 
 @njit(cache=True)
+def compliant_gap(hr, p, winkler, contact, sigma, k_gt, e_star, h_free):
+    """The film h (m) of a Winkler surface: ``h = hr + winkler (p + p_b(h))`` (hr the gap without the local
+    deformation, m; p the film pressure, Pa; winkler m/Pa; p_b Greenwood-Tripp's when ``contact``), by Newton
+    (monotone in h since dp_b/dh <= 0). A gap beyond the asperity table's end (``h_free``) carries no asperity
+    load, and p_b falls with h: the deflection under the film pressure alone is then the answer, no Newton needed
+    (most cells of an engine film)."""
+    h = hr + winkler * p
+    if contact and h < h_free:
+        for _ in range(50):
+            pb, dpb = asperity_pressure(h, sigma, k_gt, e_star)
+            dh = -(h - hr - winkler * (p + pb)) / (1.0 - winkler * dpb)
+            h += dh
+            if abs(dh) <= 1e-15 * (abs(h) + sigma + 1e-12):
+                break
+    return h
+
+
+@njit(cache=True)
 def rigid_gap_state(base_gap, dhr_dq, q, qd):
     """The rigid gap (m) and its rate (m/s) per cell from the journal state q = (x, y, tilt_x, tilt_y) (m, rad)
     and its rate qd, ``h = base_gap + dhr_dq q``; returns (h, h_dot, max |h_dot|) in one pass."""
@@ -192,19 +210,7 @@ def node_fields(p, hr, hr_dot, u_old, inv_dt, winkler, sigma, gamma, k_gt, e_sta
         pb = 0.0
         dpb = 0.0
         if winkler > 0.0:
-            h = hr[k] + winkler * pk
-            # a gap beyond the asperity table's end carries no asperity load (p_b = 0 for h >= h_free, and p_b
-            # falls with h): the deflection under the fluid pressure alone is then the solution, no Newton needed
-            # (most cells of an engine film)
-            if contact and h < h_free:
-                for _ in range(50):
-                    pb, dpb = asperity_pressure(h, sigma, k_gt, e_star)
-                    res = h - hr[k] - winkler * (pk + pb)
-                    jac = 1.0 - winkler * dpb
-                    dh = -res / jac
-                    h += dh
-                    if abs(dh) <= 1e-15 * (abs(h) + sigma + 1e-12):
-                        break
+            h = compliant_gap(hr[k], pk, winkler, contact, sigma, k_gt, e_star, h_free)
         if contact and h < h_free:
             pb, dpb = asperity_pressure(h, sigma, k_gt, e_star)
         if sigma <= 0.0 and h <= 0.0:

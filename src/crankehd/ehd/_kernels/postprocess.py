@@ -13,10 +13,10 @@ import math
 import numpy as np
 from numba import njit
 
-from ..contact import asperity_pressure
+from ..contact import F52_TABLE_END, asperity_pressure
 from ..lubricant import C_ROELANDS_ALPHA, C_VISCOSITY, viscosity_kernel, viscosity_kernel_at
 from ..roughness import shear_stress_factor_values, shear_stress_factors
-from .nodes import D_HR, D_P, F_DHDHR, F_DHDP, F_ETA, F_H, F_PB
+from .nodes import D_HR, D_P, F_DHDHR, F_DHDP, F_ETA, F_H, F_PB, compliant_gap
 
 
 @njit(cache=True)
@@ -159,12 +159,12 @@ def post_process(p, theta, F, nz, nt, ds, dz, radius, angle, zc, uj, us, sigma, 
     out[11] = pmax
     out[12] = pbmax
     out[18] = zc[imin % nz]
-    edge_extremes(F, hr, nz, nt, dz, sigma, k_gt, e_star, winkler, p_edge, out)
+    edge_extremes(hr, nz, nt, dz, sigma, k_gt, e_star, winkler, p_edge, out)
     return out
 
 
 @njit(cache=True)
-def edge_extremes(F, hr, nz, nt, dz, sigma, k_gt, e_star, winkler, p_edge, out):
+def edge_extremes(hr, nz, nt, dz, sigma, k_gt, e_star, winkler, p_edge, out):
     """The film at the two axial edges z = -L/2, +L/2 into the extremes of :func:`post_process`'s ``out`` (min h,
     its index and z; max p_b).
 
@@ -180,6 +180,7 @@ def edge_extremes(F, hr, nz, nt, dz, sigma, k_gt, e_star, winkler, p_edge, out):
         return
     half = 0.5 * nz * dz
     contact = sigma > 0.0 and k_gt > 0.0 and e_star > 0.0
+    h_free = F52_TABLE_END * sigma
     for i in range(nt):
         for side in range(2):
             j0 = 0 if side == 0 else nz - 1
@@ -189,16 +190,8 @@ def edge_extremes(F, hr, nz, nt, dz, sigma, k_gt, e_star, winkler, p_edge, out):
                 hr_e = (15.0 * hr[i * nz + j0] - 10.0 * hr[i * nz + j1] + 3.0 * hr[i * nz + j2]) / 8.0
             else:
                 hr_e = 1.5 * hr[i * nz + j0] - 0.5 * hr[i * nz + j1]
-            h = hr_e + winkler * p_edge
-            pb = 0.0
-            if contact:
-                for _ in range(50):
-                    pb, dpb = asperity_pressure(h, sigma, k_gt, e_star)
-                    dh = -(h - hr_e - winkler * (p_edge + pb)) / (1.0 - winkler * dpb)
-                    h += dh
-                    if abs(dh) <= 1e-15 * (abs(h) + sigma):
-                        break
-                pb = asperity_pressure(h, sigma, k_gt, e_star)[0]
+            h = compliant_gap(hr_e, p_edge, winkler, contact, sigma, k_gt, e_star, h_free)
+            pb = asperity_pressure(h, sigma, k_gt, e_star)[0] if contact else 0.0
             if h < out[9]:
                 out[9] = h
                 out[10] = i * nz + j0

@@ -38,6 +38,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.polynomial import legendre
 
+from ..blas import one_blas_thread
 from ..errors import InputError
 from ..validate import check_range
 from .interfaces import rbe3_constraints
@@ -420,8 +421,6 @@ def block_bore_compliance(engine, grid: tuple, rank: int | None = DEFAULT_RANK, 
     ``grid``: (n_circ, n_axial) of the films; ``rank``: modal vectors kept (None: all); ``options`` go to
     :func:`block_bore_operators` (mesh sizes, basis, cache).
     """
-    from .reduced import _blas_single_thread
-
     ops = block_bore_operators(engine, **options)
-    with _blas_single_thread():  # measured on the loaded 2-core machine: 13.5 s with OpenBLAS's threads, 0.5 s without
+    with one_blas_thread():  # measured on the loaded 2-core machine: 13.5 s with OpenBLAS's threads, 0.5 s without
         return {name: on_grid(op, grid, rank) for name, op in ops.items()}

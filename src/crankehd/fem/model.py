@@ -66,7 +66,7 @@ class FEModel:
 
     def release_ngsolve(self) -> None:
         """Drop the NGsolve objects (mesh, spaces, assembled forms; the eigen-solver's only): a static solve on the
-        scipy matrices does not need them, and on a 272 k dof block they hold about a GB."""
+        scipy matrices does not need them, and on a 272 k dof block they held 0.5 GB of the peak."""
         for key in ("mesh", "ngmesh", "K", "M", "fes", "perm"):
             self.ng.pop(key, None)
 

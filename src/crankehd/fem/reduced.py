@@ -35,13 +35,6 @@ CACHE_VERSION = 5  # bump when the reduction or the mesh settings change
 FIXED_INTERFACE_METHOD = "ritz"  # see crankehd.fem.cms.craig_bampton
 
 
-def _blas_single_thread():
-    """Context limiting OpenBLAS to one thread. Why: the dense products of the reduction are small (n_dofs x 66);
-    on a 2-core machine shared by other jobs, OpenBLAS's two spinning threads made them several times slower
-    (measured: benchmarks/RESULTS.md)."""
-    return one_blas_thread()
-
-
 def cache_dir() -> Path:
     """``$CRANKEHD_CACHE`` or ``~/.cache/crankehd``."""
     return Path(os.environ.get("CRANKEHD_CACHE") or Path.home() / ".cache" / "crankehd")
@@ -308,7 +301,7 @@ def reduced_crankshaft(engine, mesh_size: float | None = None, fixed_interface_m
             return r
         except (OSError, KeyError, ValueError):
             pass  # a damaged cache file is rebuilt
-    with _blas_single_thread():
+    with one_blas_thread():  # small dense products beside other processes (crankehd.blas)
         r = _build(g, mesh_size, n_fixed, stl, path if cache else None)
     if cache:
         _save(path, r)
@@ -378,7 +371,7 @@ def _secondary(base: ReducedCrankshaft, n_modes: int, static_correction: bool, c
     loads = None
     if static_correction:
         loads = interface_force_patterns(base.nodes, [base.interfaces[n] for n in STATIC_CORRECTION_INTERFACES])
-    with _blas_single_thread():
+    with one_blas_thread():
         sec = secondary_reduction(base.M, base.K, base.modes, base.nodes, n_modes, loads)
         basis = sec.basis(base.nodes, base.modes)
         ffrf = ffrf_invariants(base.M, base.K, basis, base.nodes)

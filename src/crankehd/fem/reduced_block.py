@@ -28,12 +28,13 @@ from pathlib import Path
 
 import numpy as np
 
+from ..blas import one_blas_thread
 from ..errors import InputError
 from .cms import craig_bampton, reduced_free_free_frequencies, rigid_modes
 from .interfaces import Interface, make_interface
 from .model import MassProperties
 from .modes import CholeskyShiftInverse, free_free_modes
-from .reduced import _blas_single_thread, _write_npz, cache_dir
+from .reduced import _write_npz, cache_dir
 
 DEFAULT_FIXED_INTERFACE_MODES = 12  # load-dependent Ritz vectors of the interior (cms.craig_bampton)
 N_CHECK_MODES = 5  # elastic modes compared between the full and the reduced model (within 1 %)
@@ -208,7 +209,7 @@ def reduce_block(fe, interfaces: dict, *, fixed_interface_modes: int = DEFAULT_F
             return load_block(path)
         except (OSError, KeyError, ValueError):
             pass  # a damaged cache file is rebuilt
-    with _blas_single_thread():
+    with one_blas_thread():
         r = _build(fe, {n: interfaces[n] for n in order}, int(fixed_interface_modes), path if cache else None)
     if cache:
         _save(path, r)

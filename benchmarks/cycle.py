@@ -5,9 +5,10 @@ Run: python benchmarks/cycle.py [--grid 90x24] [--step-deg 0.5] [--degrees 720]
      [--crankshaft rigid|flexible] [--modes 20] [--friction-tangent] [--newton-abs-tolerance N]
      [--tangent-every N] [--linear-solver EXUdense|EigenDense] [--film-processes auto|0|1]
      [--min-step-deg D] [--thin-film-ratio R] [--chunk-deg D] [--json FILE] [--speed RPM] [--motored]
-     [--thermal film|global|off] [--block rigid|flexible] [--mounts fixed|elastic]
+     [--thermal film|global|off] [--block flexible|rigid] [--mounts fixed|elastic] [--bore-compliance computed|winkler]
 Default: the settings of ``crankehd run`` with no options (read from its argument parser: grid, step, crankshaft,
-modes; the coupling and Newton settings are those of ``CycleSettings`` and ``Integrator``), one full 720 deg cycle
+modes, the flexible block with its computed bore compliance; the coupling and Newton settings are those of
+``CycleSettings`` and ``Integrator``), one full 720 deg cycle
 after a 20 deg run-in (not timed: Numba compilation, the journals settle). ``--crankshaft flexible --modes 20`` is
 the ">= 20 modes" setting (20 free-free elastic modes + 18 static corrections of crankehd.fem); without
 ``--modes 0`` the full Craig-Bampton basis (66). ``--degrees D`` times only D deg and extrapolates (marked).
@@ -63,6 +64,7 @@ except ImportError:  # a tree before "auto" (A/B runs against older commits)
     def check_film_processes(value):
         return 1 if str(value) in ("auto", "1") else int(value)
 from crankehd.mbs.cycle import run_cycles, sample_rows
+from crankehd.mbs.flexible_block import BLOCK_KINDS, DEFAULT_BLOCK, bore_compliance_of
 from crankehd.mbs.model import build_crank_train
 from crankehd.mbs.simulate import Integrator
 
@@ -153,8 +155,11 @@ def main():
     ap.add_argument("--motored", action="store_true", help="motored instead of fired (step studies)")
     ap.add_argument("--friction-tangent", action="store_true",
                     help="add the finite-difference friction row and spin column to the connector tangent")
-    ap.add_argument("--block", choices=["rigid", "flexible"], default="rigid",
-                    help="the shells on ground, or on the Craig-Bampton block (crankehd.fem.reduced_block, cached)")
+    ap.add_argument("--block", choices=list(BLOCK_KINDS), default=DEFAULT_BLOCK,
+                    help="the Craig-Bampton block (crankehd.fem.reduced_block, cached; the default of crankehd "
+                         "run), or the shells on ground")
+    ap.add_argument("--bore-compliance", choices=["winkler", "computed"], default=None,
+                    help="the bores' compliance (default: the one that goes with --block, as in crankehd run)")
     ap.add_argument("--mounts", choices=["fixed", "elastic"], default="fixed", help="the flexible block's mounts")
     args = ap.parse_args()
     grid = parse_grid(args.grid)
@@ -164,7 +169,8 @@ def main():
     if args.crankshaft == "flexible":
         from crankehd.fem.reduced import reduced_crankshaft
         reduced = reduced_crankshaft(engine, modes=args.modes or None)
-    bearings, oil = engine_bearings(engine, grid=grid)
+    bearings, oil = engine_bearings(engine, grid=grid,
+                                    bore_compliance=args.bore_compliance or bore_compliance_of(args.block))
     housing = None
     if args.block == "flexible":
         from crankehd.mbs.flexible_block import flexible_block
@@ -226,7 +232,8 @@ def main():
           f"{grid[0]}x{grid[1]}, step {args.step_deg:g} deg, tangent every {law.tangent_every} steps, Newton "
           f"tolerance {integ.settings.timeIntegration.newton.absoluteTolerance:g} N, linear solver "
           f"{integ.settings.linearSolver.solverType}, friction tangent {'on' if law.friction_tangent else 'off'}, "
-          f"block {args.block}{' (' + args.mounts + ' mounts)' if args.block == 'flexible' else ''}, "
+          f"block {args.block}{' (' + args.mounts + ' mounts)' if args.block == 'flexible' else ''}, bore "
+          f"compliance {args.bore_compliance or bore_compliance_of(args.block)}, "
           f"thermal {args.thermal}, film processes {args.film_processes}: "
           + (f"{1 + len(film_processes(law))} ("
              + "; ".join("MB" + ", MB".join(str(i + 1) for i in g) for _, g in film_processes(law))

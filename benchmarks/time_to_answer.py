@@ -4,7 +4,8 @@ cache (the reduced crankshaft and the Numba kernels built by an earlier run), as
 Run: python benchmarks/time_to_answer.py [--speed 1600] [--motored] [--json FILE] [--keep DIR] [-- RUN OPTIONS]
 
 Runs ``python -m crankehd run models/reference_engine.toml --speed RPM --no-progress --out TMP [RUN OPTIONS]`` in
-a child process (the command's own defaults: thermal films, flexible crank, 90x24, 0.5 deg, its cycle budget)
+a child process (the command's own defaults: thermal films, flexible crank, flexible block with the computed bore
+compliance, 90x24, 0.5 deg, its cycle budget; ``-- --block rigid`` for the rigid block with the Winkler shells)
 and prints, from the wall clock and the run's summary.json: the wall time of the whole command (model build,
 cycles, tables and plots) and of its cycle loop, the cycles needed and whether the answer is periodic, the
 accepted steps, the film solves and tangents per bearing per step, Exudyn's Jacobians per step, and the split of

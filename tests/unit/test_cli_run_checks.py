@@ -14,7 +14,7 @@ from crankehd.config import REFERENCE_ENGINE
 from crankehd.errors import ConvergenceError
 
 MODEL = str(REFERENCE_ENGINE)
-QUICK = ["--crankshaft", "rigid", "--grid", "36x9", "--step-deg", "1", "--no-progress", "--no-plots"]
+QUICK = ["--crankshaft", "rigid", "--block", "rigid", "--grid", "36x9", "--step-deg", "1", "--no-progress", "--no-plots"]
 
 
 class FakeCycles:
@@ -291,6 +291,24 @@ def test_bore_compliance_reaches_the_settings_and_guards_the_folder(tmp_path, fa
     assert main(["run", MODEL, "--speed", "1600", *QUICK, "--bore-compliance", "computed", "--out", out,
                  "--overwrite"]) == 0
     assert seen == ["winkler", "computed"]
+
+
+def test_the_default_block_is_flexible_with_the_computed_compliance(tmp_path):
+    """Without --block the run plans the flexible block on fixed mounts with the block FE's bore compliance;
+    --block rigid goes with the assumed Winkler shells; --bore-compliance overrides either (only plans here)."""
+    from crankehd.cli.run import plan_run
+
+    def planned(*extra):
+        args = build_parser().parse_args(["run", MODEL, "--speed", "1600", *extra, "--out", str(tmp_path / "p")])
+        plan = plan_run(args)
+        config = plan.configurations[1600.0]
+        assert config["bore_compliance"] == plan.settings.bore_compliance
+        return config["block"], config["block_mounts"], config["bore_compliance"]
+
+    assert planned() == ("flexible", "fixed", "computed")
+    assert planned("--block", "rigid") == ("rigid", None, "winkler")
+    assert planned("--block", "rigid", "--bore-compliance", "computed") == ("rigid", None, "computed")
+    assert planned("--bore-compliance", "winkler") == ("flexible", "fixed", "winkler")
 
 
 def test_bore_compliance_settings_are_checked():

@@ -22,7 +22,7 @@ from crankehd.config import REFERENCE_ENGINE
 from crankehd.errors import InputError
 
 MODEL = str(REFERENCE_ENGINE)
-SHORT = ["--speed", "1600", "--crankshaft", "rigid", "--grid", "24x5", "--step-deg", "1", "--run-in-deg", "0",
+SHORT = ["--speed", "1600", "--crankshaft", "rigid", "--block", "rigid", "--grid", "24x5", "--step-deg", "1", "--run-in-deg", "0",
          "--no-progress", "--no-plots"]
 SRC = str(Path(__file__).resolve().parents[2] / "src")
 

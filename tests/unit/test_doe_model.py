@@ -18,17 +18,20 @@ FACTORS = ["--factor", "speed=800:2400", "--factor", "viscosity=7.3e-3:11.9e-3",
 
 def test_full_point_runs_the_run_default_settings(monkeypatch):
     """friction_power_point hands run_cycles CycleSettings() (flexible crank, 90x24, 0.5 deg, the run's cycles
-    and run-in) with only the DoE factors changed."""
+    and run-in) in the run's flexible block with its computed bore compliance, with only the DoE factors
+    changed."""
     import dataclasses
 
     from test_analysis_cycle import synthetic
 
-    from crankehd.mbs import cycle
+    from crankehd.mbs import cycle, flexible_block
 
-    seen = []
+    seen, housings = [], []
+    monkeypatch.setattr(flexible_block, "flexible_block", lambda engine, mounts: ("block", mounts))
 
-    def fake_run_cycles(engine, speed, curve, *, settings, **kwargs):
+    def fake_run_cycles(engine, speed, curve, *, settings, housing=None, **kwargs):
         seen.append(settings)
+        housings.append(housing)
         result = synthetic(step=20.0, speed=speed, maps=False)
         result.meta.update(cycles=3, cycles_run=3, converged=True, wall_time_s=1.0)
         return result, {}
@@ -39,13 +42,16 @@ def test_full_point_runs_the_run_default_settings(monkeypatch):
     (settings,) = seen
     default = cycle.CycleSettings()
     assert (settings.crankshaft, settings.grid, settings.step_deg) == ("flexible", (90, 24), 0.5)
-    assert settings == dataclasses.replace(default, viscosity=8e-3, radial_clearance=40e-6)
+    assert settings == dataclasses.replace(default, viscosity=8e-3, radial_clearance=40e-6,
+                                           bore_compliance="computed")
+    assert housings == [("block", "fixed")]
     # the run command's defaults come from the same place
     from crankehd.cli.run import DEFAULT_CRANKSHAFT, DEFAULT_GRID, DEFAULT_STEP_DEG
     assert (DEFAULT_CRANKSHAFT, DEFAULT_GRID, DEFAULT_STEP_DEG) == (default.crankshaft, default.grid,
                                                                    default.step_deg)
-    cycle.friction_power_point(MODEL, 1600.0, 8e-3, 40e-6, grid=(36, 9), crankshaft="rigid")
+    cycle.friction_power_point(MODEL, 1600.0, 8e-3, 40e-6, grid=(36, 9), crankshaft="rigid", block="rigid")
     assert (seen[-1].crankshaft, seen[-1].grid, seen[-1].step_deg) == ("rigid", (36, 9), 0.5)
+    assert seen[-1].bore_compliance == "winkler" and housings[-1] is None
 
 
 class _FakeDesignRun:
@@ -80,7 +86,9 @@ def test_doe_summary_says_which_model_ran(tmp_path, monkeypatch, capsys):
     assert simulation["mode"] == "full" and simulation["same_as_run_default"] is True
     assert (simulation["crankshaft"], simulation["grid"], simulation["step_deg"]) == ("flexible", [90, 24], 0.5)
     assert simulation["modes"] == 20
-    assert "model: full: flexible crankshaft, 90x24 films, 0.5 deg steps (the crankehd run default)" in \
+    assert (simulation["block"], simulation["bore_compliance"]) == ("flexible", "computed")
+    assert "model: full: flexible crankshaft, flexible block, 90x24 films, 0.5 deg steps (the crankehd run " \
+        "default)" in \
         capsys.readouterr().out
     fast = tmp_path / "fast"
     assert _run_doe(monkeypatch, fast, "--fast")[0] == 0
@@ -109,3 +117,15 @@ def test_doe_refuses_points_of_another_model(tmp_path, monkeypatch, capsys):
 def test_crankshaft_option_only_in_full_mode(tmp_path, monkeypatch, capsys):
     assert _run_doe(monkeypatch, tmp_path / "f", "--fast", "--crankshaft", "rigid")[0] == 2
     assert "--crankshaft rigid: only for the full mode" in capsys.readouterr().err
+
+
+def test_block_option_only_in_full_mode(tmp_path, monkeypatch, capsys):
+    """--block reaches the full-mode points and their recorded model; the screening has no block."""
+    assert _run_doe(monkeypatch, tmp_path / "f", "--fast", "--block", "rigid")[0] == 2
+    assert "--block rigid: only for the full mode" in capsys.readouterr().err
+    out = tmp_path / "r"
+    code, fake = _run_doe(monkeypatch, out, "--block", "rigid")
+    assert code == 0 and dict(fake.evaluators[0].options) == {"block": "rigid"}
+    simulation = json.loads((out / "summary.json").read_text())["simulation"]
+    assert (simulation["block"], simulation["bore_compliance"]) == ("rigid", "winkler")
+    assert simulation["same_as_run_default"] is False

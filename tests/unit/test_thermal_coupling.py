@@ -243,7 +243,7 @@ def test_run_option_thermal_reaches_the_settings_and_the_folder_guard(tmp_path):
     from crankehd.cli.run import plan_run
     from crankehd.config import REFERENCE_ENGINE
 
-    base = ["run", str(REFERENCE_ENGINE), "--speed", "1600", "--crankshaft", "rigid", "--no-progress"]
+    base = ["run", str(REFERENCE_ENGINE), "--speed", "1600", "--crankshaft", "rigid", "--block", "rigid", "--no-progress"]
     plan = plan_run(build_parser().parse_args([*base, "--out", str(tmp_path / "a")]))
     assert plan.settings.thermal == "film" and plan.configurations[1600.0]["thermal"] == "film"
     plan = plan_run(build_parser().parse_args([*base, "--thermal", "global", "--out", str(tmp_path / "a")]))

@@ -59,8 +59,8 @@ def register(subparsers) -> None:
     p.add_argument("--response", action="append", default=[], help="response to model (default friction_power)")
     p.add_argument("--out", required=True, help="output folder (points/ holds one JSON file per finished point)")
     p.add_argument("--fast", action="store_true", help="rigid-crank loads + EHD solver only (screening); without "
-                   "it every point is the coupled run of 'crankehd run' with its defaults (flexible crankshaft, "
-                   "90x24 films, 0.5 deg: minutes per point)")
+                   "it every point is the coupled run of 'crankehd run' with its defaults (flexible crankshaft "
+                   "and block, 90x24 films, 0.5 deg: minutes per point)")
     p.add_argument("--evaluator", metavar="MODULE:FUNCTION",
                    help="another point function with the same signature (instead of the simulation)")
     p.add_argument("--motored", action="store_true", help="motored cycle (no combustion)")
@@ -70,6 +70,9 @@ def register(subparsers) -> None:
                    "0.5 as crankehd run)")
     p.add_argument("--crankshaft", choices=["flexible", "rigid"],
                    help="full mode: the crankshaft (default flexible, as crankehd run)")
+    p.add_argument("--block", choices=["flexible", "rigid"],
+                   help="full mode: the engine block (default flexible with the computed bore compliance, as "
+                        "crankehd run; rigid: the assumed Winkler shells)")
     p.add_argument("--model-terms", choices=MODELS, default="2fi", dest="terms",
                    help="regression model (default 2fi: linear + two-factor interactions, as the study)")
     p.add_argument("--alpha", type=float, default=0.05, help="p value above which terms are eliminated")
@@ -120,6 +123,11 @@ def _evaluator(args, fixed, mode):
             raise InputError(f"--crankshaft {args.crankshaft}: only for the full mode (the --fast screening and "
                              "an --evaluator have their own model)")
         options["crankshaft"] = args.crankshaft
+    if args.block is not None:
+        if mode != "full":
+            raise InputError(f"--block {args.block}: only for the full mode (the --fast screening and an "
+                             "--evaluator have their own model)")
+        options["block"] = args.block
     return simulation.SimulationPoint(str(Path(args.model).resolve()), mode, tuple(sorted(fixed.items())),
                                       args.motored, target, tuple(sorted(options.items())))
 

@@ -28,7 +28,8 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..mbs.cycle import THERMAL_MODELS, CycleSettings
-from ..mbs.flexible_block import DEFAULT_MOUNT_KIND as DEFAULT_MOUNTS, MOUNT_KINDS
+from ..mbs.flexible_block import (BLOCK_KINDS, DEFAULT_BLOCK, DEFAULT_MOUNT_KIND as DEFAULT_MOUNTS, MOUNT_KINDS,
+                                  bore_compliance_of)
 from ..mbs.model import DEFAULT_FLEXIBLE_MODES
 from ..validate import check_range
 from .checks import DefaultsFormatter, check_input_file, check_output_folder
@@ -101,10 +102,10 @@ def register(subparsers) -> None:
     p.add_argument("--configuration", choices=list(CONFIGURATIONS), default="full",
                    help="full: the engine's crank train; crank-only: rods and pistons removed (a strip-down "
                         "motoring test: the crankshaft alone turns in its main bearings, no gas force)")
-    p.add_argument("--block", choices=["rigid", "flexible"], default="rigid",
-                   help="the engine block carrying the shells: rigid (the shells on ground) or the Craig-Bampton "
-                        "block of crankehd.fem (the [block] table's parametric solid, or the STL its stl_file "
-                        "names; built once, then cached)")
+    p.add_argument("--block", choices=list(BLOCK_KINDS), default=DEFAULT_BLOCK,
+                   help="the engine block carrying the shells: flexible (default: the Craig-Bampton block of "
+                        "crankehd.fem, the [block] table's parametric solid or the STL its stl_file names; built "
+                        "once, then cached) or rigid (the shells on ground)")
     p.add_argument("--mounts", choices=list(MOUNT_KINDS), default=None,
                    help="flexible block: its mounts fixed (default) or elastic with the engine file's "
                         "[block_mounts] stiffness")
@@ -116,11 +117,12 @@ def register(subparsers) -> None:
                         "step; journal and shell temperatures are updated once per cycle, settled to 0.5 K), "
                         "global = one temperature per film from its heat balance, off = isothermal at the "
                         "supply temperature")
-    p.add_argument("--bore-compliance", choices=["winkler", "computed"], default=CycleSettings.bore_compliance,
-                   help="how the bores deform under the films: winkler = the engine file's assumed housing "
-                        "compliance per cell and shell edge relief; computed = the block FE's bore compliance "
+    p.add_argument("--bore-compliance", choices=["winkler", "computed"], default=None,
+                   help="how the bores deform under the films: computed = the block FE's bore compliance "
                         "relative to the ring (modal, built once per block and cached), no housing compliance "
-                        "and no edge relief; the lining's compliance in both")
+                        "and no edge relief (default with --block flexible); winkler = the engine file's assumed "
+                        "housing compliance per cell and shell edge relief (default with --block rigid); the "
+                        "lining's compliance in both")
     p.add_argument("--out", required=True, help="output folder (created if missing)")
     p.add_argument("--resume", action="store_true",
                    help="continue an interrupted run in --out from its last finished cycle (the same options; "
@@ -207,6 +209,7 @@ def plan_run(args) -> Plan:
         modes = DEFAULT_MODES if args.modes is None else int(check_range("--modes", args.modes, 0, 1000))
     elif args.modes is not None:
         raise InputError(f"--modes = {args.modes}: needs --crankshaft flexible (the rigid crank has no modes)")
+    bore_compliance = args.bore_compliance or bore_compliance_of(args.block)
     if args.mounts is not None and args.block != "flexible":
         raise InputError(f"--mounts = {args.mounts}: needs --block flexible (the rigid block has no mounts)")
     mounts = (args.mounts or DEFAULT_MOUNTS) if args.block == "flexible" else None
@@ -232,8 +235,8 @@ def plan_run(args) -> Plan:
                              max_cycles=args.cycles, cycle_deg=args.degrees, run_in_deg=args.run_in_deg,
                              warmup_cycles=args.warmup_cycles,
                              film_processes=args.film_processes, configuration=CONFIGURATIONS[args.configuration],
-                             thermal=args.thermal, bore_compliance=args.bore_compliance)
-    if args.block == "flexible" or (args.bearings == "ehd" and args.bore_compliance == "computed"):
+                             thermal=args.thermal, bore_compliance=bore_compliance)
+    if args.block == "flexible" or (args.bearings == "ehd" and bore_compliance == "computed"):
         from ..geometry.block import load_block
         block_geometry = load_block(engine)  # the engine file's [block] table, the FE the block is built from
         if block_geometry.stl:  # the user's block STL: watertight, in metres (before any meshing)
@@ -253,7 +256,7 @@ def plan_run(args) -> Plan:
             "step_deg": args.step_deg, "run_in_deg": args.run_in_deg, "cycle_deg": args.degrees,
             "configuration": settings.configuration, "block": args.block, "block_mounts": mounts,
             "thermal": args.thermal if args.bearings == "ehd" else None,
-            "bore_compliance": args.bore_compliance if args.bearings == "ehd" else None,
+            "bore_compliance": bore_compliance if args.bearings == "ehd" else None,
             "oil_temperature_C": engine.main_bearings.supply_temperature - CELSIUS,
             "oil_viscosity_at_supply_Pa_s": engine.oil.viscosity_at_supply}
         option = "--out" if len(speeds) == 1 else f"--out ({speed:g} rpm)"

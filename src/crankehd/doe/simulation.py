@@ -5,7 +5,8 @@
 * fast mode: ``crankehd.fast.friction_power_point(engine_path, speed_rpm, viscosity_Pa_s,
   radial_clearance_m, motored=False) -> dict`` (rigid-crank bearing loads with the EHD solver alone);
 * full mode: ``crankehd.mbs.cycle.friction_power_point`` with the same signature (the coupled cycle, by default
-  the model ``crankehd run`` computes: ``CycleSettings()``, the flexible crankshaft on 90x24 films at 0.5 deg).
+  the model ``crankehd run`` computes: ``CycleSettings()``, the flexible crankshaft on 90x24 films at 0.5 deg, in
+  the flexible block with its computed bore compliance).
 
 :func:`simulation_model` says which model a mode runs (recorded in the DoE's summary.json).
 
@@ -64,6 +65,7 @@ def simulation_model(mode: str, options: Mapping | None = None, target: tuple | 
         return {"mode": mode, "evaluator": ":".join(target) if target else None, "options": options}
     if mode == "full":
         from ..mbs.cycle import CycleSettings, doe_settings
+        from ..mbs.flexible_block import DEFAULT_BLOCK, bore_compliance_of
         from ..mbs.model import DEFAULT_FLEXIBLE_MODES
 
         settings = doe_settings(**{k: options.get(k) for k in ("grid", "step_deg", "crankshaft", "max_cycles",
@@ -73,7 +75,9 @@ def simulation_model(mode: str, options: Mapping | None = None, target: tuple | 
         model = {k: getattr(settings, k) for k in keys}
         model["grid"] = list(model["grid"])
         model["modes"] = DEFAULT_FLEXIBLE_MODES if settings.crankshaft == "flexible" else 0
-        same = all(getattr(settings, k) == getattr(default, k) for k in keys)
+        model["block"] = options.get("block") or DEFAULT_BLOCK
+        model["bore_compliance"] = bore_compliance_of(model["block"])
+        same = all(getattr(settings, k) == getattr(default, k) for k in keys) and model["block"] == DEFAULT_BLOCK
         return {"mode": "full", "description": "coupled multibody cycle to the periodic state (crankehd.mbs)",
                 **model, "same_as_run_default": same}
     from ..fast import SCREENING_GRID, SCREENING_STEP_DEG
@@ -87,7 +91,8 @@ def describe_model(model: dict) -> str:
     """One line for the user: which model the points run."""
     if model["mode"] == "full":
         grid = "x".join(str(g) for g in model["grid"])
-        text = f"full: {model['crankshaft']} crankshaft, {grid} films, {model['step_deg']:g} deg steps"
+        text = (f"full: {model['crankshaft']} crankshaft, {model.get('block', 'rigid')} block, {grid} films, "
+                f"{model['step_deg']:g} deg steps")
         return text + (" (the crankehd run default)" if model["same_as_run_default"] else
                        " (not the crankehd run default)")
     if model["mode"] == "fast":

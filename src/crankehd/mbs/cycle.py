@@ -557,24 +557,32 @@ def solid_change(solids) -> float:
 
 
 def friction_power_point(engine_path, speed_rpm, viscosity_Pa_s, radial_clearance_m, motored=False, *,
-                         grid=None, step_deg=None, crankshaft=None, max_cycles=None, tolerance=None) -> dict:
+                         grid=None, step_deg=None, crankshaft=None, max_cycles=None, tolerance=None,
+                         block=None) -> dict:
     """The DoE's full-mode point function: one coupled multibody run to the periodic state, its responses as a
     flat dict (see :func:`crankehd.analysis.cycle.point_responses`; ``friction_power`` in W).
 
     Uses the bundled fired curve at ``speed_rpm`` (an operating point of the engine) or the motored curve, and
     the model ``crankehd run`` computes by default: every setting left None is that of ``CycleSettings()``
-    (:func:`doe_settings`: the flexible crankshaft, 90x24 films, 0.5 deg), so a response surface is fitted to the
-    results users see. ``grid``, ``step_deg``, ``crankshaft`` etc. give a cheaper variant on purpose.
+    (:func:`doe_settings`: the flexible crankshaft, 90x24 films, 0.5 deg) and ``block`` None is the run's
+    (:data:`crankehd.mbs.flexible_block.DEFAULT_BLOCK`, on its default mounts, with the bore compliance that goes
+    with it), so a response surface is fitted to the results users see. ``grid``, ``step_deg``, ``crankshaft``,
+    ``block`` etc. give a cheaper variant on purpose.
     """
     from ..analysis.cycle import point_responses
     from ..config import load_engine
     from ..loads import curve_for
+    from . import flexible_block as blocks
 
     engine = load_engine(engine_path)
     curve = curve_for(engine, speed_rpm, motored=motored)
+    block = blocks.DEFAULT_BLOCK if block is None else block
     settings = doe_settings(grid=grid, step_deg=step_deg, crankshaft=crankshaft, max_cycles=max_cycles,
-                            tolerance=tolerance, viscosity=viscosity_Pa_s, radial_clearance=radial_clearance_m)
-    result, _ = run_cycles(engine, speed_rpm, curve, settings=settings, model_path=str(engine_path))
+                            tolerance=tolerance, viscosity=viscosity_Pa_s, radial_clearance=radial_clearance_m,
+                            bore_compliance=blocks.bore_compliance_of(block))
+    housing = blocks.flexible_block(engine, blocks.DEFAULT_MOUNT_KIND) if block == "flexible" else None
+    result, _ = run_cycles(engine, speed_rpm, curve, settings=settings, model_path=str(engine_path),
+                           housing=housing)
     out = point_responses(result)
     out["run_in_deg"] = float(settings.run_in_deg)
     return out

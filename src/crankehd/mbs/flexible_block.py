@@ -33,7 +33,19 @@ from .housing import Housing
 
 MOUNT_KINDS = ("fixed", "elastic")
 DEFAULT_MOUNT_KIND = "fixed"
+BLOCK_KINDS = ("flexible", "rigid")
+#: the block ``crankehd run`` and a full-mode DoE point use: the Craig-Bampton block with the block FE's bore
+#: compliance (``--block rigid`` is the shells on ground with the engine file's assumed Winkler shells)
+DEFAULT_BLOCK = "flexible"
 BORE_POSITION_TOLERANCE = 1e-3  # m: a bore ring's axis point must lie this close to the bearing's position
+
+
+def bore_compliance_of(block: str) -> str:
+    """The bore compliance that goes with a block by default: the block FE's ("computed") for the flexible block,
+    the engine file's assumed housing compliance and edge relief ("winkler") for the rigid one, which has no FE."""
+    if block not in BLOCK_KINDS:
+        raise InputError(f"block = {block!r}: allowed {', '.join(repr(k) for k in BLOCK_KINDS)}")
+    return "computed" if block == "flexible" else "winkler"
 
 
 class FlexibleBlock(Housing):

@@ -5,7 +5,7 @@ A coarse, quick setting (36 x 9 film cells, 1 deg step, at most 3 cycles to the 
 first 360 deg after a 30 deg run-in, a check that it runs, as the test of the examples runs it) at 1600 rpm fired;
 writes the result files and plots to OUT_DIR (default results/example_cycle) and prints the summary table.
 The same from the command line:
-    crankehd run models/reference_engine.toml --speed 1600 --cycles 3 --grid 36x9 --step-deg 1 --out DIR
+    crankehd run models/reference_engine.toml --speed 1600 --cycles 3 --grid 36x9 --step-deg 1 --block rigid --out DIR
 """
 
 import sys

@@ -92,6 +92,50 @@ def test_truncated_modal_compliance_converges_with_the_modes(oil):
     assert errors[0] > 0.01 and errors[2] < 2e-3, errors
 
 
+def _separable_ring(bearing):
+    """The thin-ring compliance's modes as a separable ModalCompliance: circumferential cos/sin (orthonormal over
+    the cells), the uniform axial function, rotation = identity; and the same as plain vectors."""
+    ring = thin_ring_compliance(bearing, **RING)
+    nt, nz = bearing.grid
+    circ = ring.vectors[::nz] * math.sqrt(nz)          # the axially uniform modes, one row per angle
+    axial = np.full((nz, 1), 1.0 / math.sqrt(nz))
+    return ModalCompliance.separable(circ, axial, np.eye(circ.shape[1]), ring.values), ring
+
+
+def test_separable_modal_compliance_equals_its_dense_vectors(oil):
+    """ModalCompliance.separable: the products by the modes (expand, project, one vector or many) and a coupled
+    transient solve equal those of the same modes given as plain vectors (Kronecker identity
+    ``kron(C, A) vec(B) = vec(C B A^T)``, row-major)."""
+    sep, ring = _separable_ring(Bearing(**KW))
+    np.testing.assert_allclose(sep.vectors, ring.vectors, rtol=0, atol=1e-14)
+    rng = np.random.default_rng(7)
+    a, A = rng.normal(size=sep.n_modes), rng.normal(size=(sep.n_modes, 3))
+    w, W = rng.normal(size=sep.vectors.shape[0]), rng.normal(size=(sep.vectors.shape[0], 3))
+    np.testing.assert_allclose(sep.expand(a), ring.vectors @ a, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(sep.expand(A), ring.vectors @ A, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(sep.project(w), ring.vectors.T @ w, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(sep.project(W), ring.vectors.T @ W, rtol=0, atol=1e-13)
+    r_sep, _ = _transient(Bearing(**KW, compliance=sep), oil)
+    r_vec, _ = _transient(Bearing(**KW, compliance=ring), oil)
+    np.testing.assert_allclose(np.r_[r_sep.force, r_sep.moment], np.r_[r_vec.force, r_vec.moment], rtol=1e-9,
+                               atol=1e-9 * np.abs(r_vec.force).max())
+    np.testing.assert_allclose(r_sep.stiffness, r_vec.stiffness, rtol=0, atol=1e-7 * np.abs(r_vec.stiffness).max())
+
+
+def test_separable_modal_compliance_input_errors():
+    sep, _ = _separable_ring(Bearing(**KW))
+    circ, axial, rotation = sep.factors
+    with pytest.raises(InputError, match=re.escape("rotation has 34 rows; allowed 18")):
+        ModalCompliance.separable(circ[:, :18], axial, rotation, sep.values)
+    with pytest.raises(InputError, match="separable axial are not orthonormal"):
+        ModalCompliance.separable(circ, 2.0 * axial, rotation, sep.values)
+    # the right number of cells, the wrong grid (72 x 4 against 36 x 8)
+    other, _ = np.linalg.qr(np.random.default_rng(2).normal(size=(72, 18)))
+    wrong = ModalCompliance.separable(other, np.full((4, 1), 0.5), rotation[:18, :18], sep.values[:18])
+    with pytest.raises(InputError, match=re.escape("has 72 x 4 circumferential x axial rows; allowed 36 x 8")):
+        Bearing(**KW, compliance=wrong)
+
+
 def test_identity_basis_equals_winkler_housing_compliance(oil):
     """u = c (p + p_b) per cell as a ModalCompliance (identity basis, all values c) is the Winkler housing
     compliance of the per-cell scalar Newton (an independent code path): forces, film, tangents, friction

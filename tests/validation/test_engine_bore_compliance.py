@@ -55,6 +55,10 @@ def test_computed_bearings_take_the_block_compliance_without_the_assumed_housing
         p = rng.uniform(0.0, 1e8, GRID[0] * GRID[1])
         u_fem = bore.apply(p)
         assert np.allclose(b.modal_compliance().displacement(p), u_fem, rtol=0, atol=1e-12 * np.abs(u_fem).max())
+        # the patterns' product structure: the bearing's separable modes are the FE's vectors
+        circ, axial, rotation = bore.factors
+        assert b.modal_compliance().factors is not None
+        assert np.allclose(np.kron(circ, axial) @ rotation, bore.vectors, rtol=0, atol=1e-12)
         assert b.housing_compliance == 0.0 and b.bore_profile is None
         assert b.lining_compliance == pytest.approx(w.lining_compliance) and b.lining_compliance > 0.0
 

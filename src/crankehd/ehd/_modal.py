@@ -22,16 +22,16 @@ from ._kernels.fixed_lu import FixedPatternLU
 from ._tangent import _lu_solve_transposed
 
 
-def _gap(V, a, hr_rigid, u_old_total, hr, u_old, u):
+def _gap(mc, a, hr_rigid, u_old_total, hr, u_old, u):
     """u = V a (m) per cell; hr = hr_rigid + u, u_old = u_old_total - u (the film's gap and history at frozen u)."""
-    np.dot(V, a, out=u)
+    u[:] = mc.expand(a)
     np.add(hr_rigid, u, out=hr)
     np.subtract(u_old_total, u, out=u_old)
 
 
-def _residual(V, s, p, pb, a, r):
+def _residual(mc, s, p, pb, a, r):
     """r = s * (V^T (p + p_b)) - a (m), the amplitude residual; returns max |r|."""
-    np.dot(V.T, p + pb, out=r)
+    r[:] = mc.project(p + pb)
     r *= s
     r -= a
     return float(np.max(np.abs(r)))
@@ -67,7 +67,7 @@ class ModalCoupling:
         converged deformation. Returns what :meth:`solve_robust` returns.
         """
         o = self.opts
-        V, s = self.mV, self.ms
+        mc, s = self.modal, self.ms
         n = self.n
         x = np.concatenate([ctx["q"], ctx["qd"]])
         hist = ctx["u_old_total"]
@@ -81,7 +81,7 @@ class ModalCoupling:
         elif self._modal_u is None and not np.any(self.u_dense):
             a = None
         else:   # a restored history: its deformation
-            a = V.T @ self.u_dense
+            a = mc.project(self.u_dense)
         good = step = None
         if a is None:   # a first solve: from the local stand-in's amplitudes, halved towards 0 if the film fails
             step = self._modal_cold_start(ctx, p, th)
@@ -93,7 +93,7 @@ class ModalCoupling:
         r, r_prev = self._modal_r, None
         last, size, halvings = np.inf, np.inf, 0
         for _ in range(o.compliance_max_outer):
-            _gap(V, a, ctx["hr_rigid"], ctx["u_old_total"], hr, u_old, u)
+            _gap(mc, a, ctx["hr_rigid"], ctx["u_old_total"], hr, u_old, u)
             try:
                 p1, th1, lu, it, edge = self.solve_robust(ctx, p, th)
             except (ConvergenceError, InputError):
@@ -107,7 +107,7 @@ class ModalCoupling:
                 continue
             p, th = p1, th1
             self.n_modal_outer += 1
-            size = _residual(V, s, p, self.F[nodes.F_PB], a, r)
+            size = _residual(mc, s, p, self.F[nodes.F_PB], a, r)
             if size <= tol * max(1.0, float(np.max(np.abs(u))) / self.b.radial_clearance):
                 self._modal_a, self._modal_u, self._modal_x, self._modal_hist = a, u, x, hist
                 self.u_dense = u
@@ -121,7 +121,7 @@ class ModalCoupling:
             last = size
             step = self._modal_H @ r
             # trust region: a step moves the bore by at most ``options.compliance_step_limit`` clearances
-            largest = float(np.max(np.abs(V @ step)))
+            largest = float(np.max(np.abs(mc.expand(step))))
             if largest > limit:
                 step *= limit / largest
             good, r_prev, halvings = a, r.copy(), 0
@@ -194,7 +194,7 @@ class ModalCoupling:
         modal.modal_partials(np.ascontiguousarray(W), Jhr, self.indptr, self.indices, fixed, F, th, self.dhr_dq,
                              self.nvec, V, ghr, nf, self.ds * self.dz, ctx["inv_dt"], ctx["r0"], Xq, comb)
         with one_blas_thread():
-            Xa = comb.T @ V
+            Xa = self.modal.project(comb).T
         spin = self._friction_tangent(ctx, p, th, W, Jhr, parts)[2] if friction else None
         self._modal_H = np.linalg.inv(np.eye(k) - s[:, None] * Xa[nf:])
         self.n_modal_jacobian += 1

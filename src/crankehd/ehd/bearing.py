@@ -247,6 +247,11 @@ class Bearing:
             if self.compliance.vectors.shape[0] != nt * nz:
                 raise InputError(f"Bearing.compliance (ModalCompliance) has {self.compliance.vectors.shape[0]} "
                                  f"rows; allowed {nt * nz}, the cells of the grid {self.grid}")
+            factors = self.compliance.factors
+            if factors is not None and (factors[0].shape[0], factors[1].shape[0]) != (nt, nz):
+                raise InputError(f"Bearing.compliance (separable ModalCompliance) has {factors[0].shape[0]} x "
+                                 f"{factors[1].shape[0]} circumferential x axial rows; allowed {nt} x {nz}, the "
+                                 f"grid {self.grid}")
         elif self.compliance is not None:
             cm = np.array(self.compliance, dtype=float)
             if cm.shape != (nt * nz, nt * nz):

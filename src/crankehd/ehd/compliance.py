@@ -20,6 +20,25 @@ __all__ = ["ModalCompliance", "thin_ring_compliance", "ORTHONORMAL_TOL"]
 ORTHONORMAL_TOL = 1e-8
 
 
+def _orthonormal_columns(name, m):
+    """m as a float array with orthonormal columns (within ORTHONORMAL_TOL), or an InputError naming ``name``."""
+    try:
+        v = np.array(m, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a numeric array") from None
+    if v.ndim != 2 or v.shape[1] < 1 or v.shape[1] > v.shape[0]:
+        raise InputError(f"{name} has shape {v.shape}; allowed (n, k) with 1 <= k <= n")
+    if not np.all(np.isfinite(v)):
+        raise InputError(f"{name} must be finite")
+    dev = float(np.max(np.abs(v.T @ v - np.eye(v.shape[1]))))
+    if dev > ORTHONORMAL_TOL:
+        raise InputError(f"{name} are not orthonormal: max |V^T V - I| = {dev:.3g}; allowed <= {ORTHONORMAL_TOL:g} "
+                         "(orthonormalise them, e.g. by an eigen-decomposition or a QR)")
+    v = np.ascontiguousarray(v)
+    v.setflags(write=False)
+    return v
+
+
 class ModalCompliance:
     """A bore compliance in reduced (modal) form: ``u = vectors @ (values * (vectors.T @ (p + p_b)))``.
 
@@ -40,44 +59,97 @@ class ModalCompliance:
     so on a uniform grid no further weighting is applied. Symmetric and positive semi-definite by construction; a
     truncated basis (k << n, the modes of the largest values) is what the film solver couples at every Newton
     residual (``docs/theory.md``, reduced compliance). Adds to the Winkler lining and housing compliance.
+    :meth:`separable` builds one whose modes are combinations of products of circumferential and axial functions
+    (a block FE's load patterns): the same operator, with products by the modes at a fraction of the cost.
     """
 
-    __slots__ = ("vectors", "values")
+    __slots__ = ("vectors", "values", "factors")
 
     def __init__(self, vectors, values):
+        v = _orthonormal_columns("ModalCompliance.vectors", vectors) if np.ndim(vectors) == 2 else None
+        if v is None:
+            raise InputError(f"ModalCompliance.vectors has shape {np.shape(vectors)}; allowed (n, k) with "
+                             "1 <= k <= n (n cells, k modes)")
         try:
-            v = np.array(vectors, dtype=float)
             s = np.array(values, dtype=float)
         except (TypeError, ValueError):
             raise InputError("ModalCompliance: vectors and values must be numeric arrays") from None
-        if v.ndim != 2 or v.shape[1] < 1 or v.shape[1] > v.shape[0]:
-            raise InputError(f"ModalCompliance.vectors has shape {v.shape}; allowed (n, k) with 1 <= k <= n "
-                             "(n cells, k modes)")
         if s.shape != (v.shape[1],):
             raise InputError(f"ModalCompliance.values has shape {s.shape}; allowed ({v.shape[1]},), one per column "
                              "of vectors")
-        if not (np.all(np.isfinite(v)) and np.all(np.isfinite(s))):
+        if not np.all(np.isfinite(s)):
             raise InputError("ModalCompliance: vectors and values must be finite")
         if s.min() < 0.0:
             raise InputError(f"ModalCompliance.values min = {s.min():g} m/Pa; allowed >= 0 (a compliance is "
                              "positive semi-definite)")
-        dev = float(np.max(np.abs(v.T @ v - np.eye(v.shape[1]))))
-        if dev > ORTHONORMAL_TOL:
-            raise InputError(f"ModalCompliance.vectors are not orthonormal: max |V^T V - I| = {dev:.3g}; allowed "
-                             f"<= {ORTHONORMAL_TOL:g} (orthonormalise them, e.g. by an eigen-decomposition or a QR)")
-        v = np.ascontiguousarray(v)
-        v.setflags(write=False)
         s.setflags(write=False)
         self.vectors, self.values = v, s
+        self.factors = None   # (circumferential, axial, rotation) of a separable basis, see separable()
+
+    @classmethod
+    def separable(cls, circumferential, axial, rotation, values):
+        """A modal compliance with ``vectors = kron(circumferential, axial) @ rotation``.
+
+        Parameters
+        ----------
+        circumferential : array (n_circ, m_c)
+            Orthonormal columns over the grid's circumferential cells (e.g. an orthonormalised Fourier basis).
+        axial : array (n_axial, m_a)
+            Orthonormal columns over its axial cells (e.g. orthonormalised Legendre polynomials).
+        rotation : array (m_c m_a, k)
+            Orthonormal columns: the modes as combinations of the products, the circumferential index outer.
+        values : array (k,)
+            The eigenvalues (m/Pa), as for the constructor.
+
+        Returns
+        -------
+        ModalCompliance
+            With ``factors`` set: :meth:`expand` and :meth:`project` then cost O(n (m_c + m_a) + (m_c m_a) k)
+            instead of O(n k).
+        """
+        c = _orthonormal_columns("ModalCompliance.separable circumferential", circumferential)
+        a = _orthonormal_columns("ModalCompliance.separable axial", axial)
+        r = _orthonormal_columns("ModalCompliance.separable rotation", rotation)
+        if r.shape[0] != c.shape[1] * a.shape[1]:
+            raise InputError(f"ModalCompliance.separable rotation has {r.shape[0]} rows; allowed "
+                             f"{c.shape[1] * a.shape[1]} (circumferential columns x axial columns)")
+        out = cls(np.kron(c, a) @ r, values)
+        out.factors = (c, a, r)
+        return out
 
     @property
     def n_modes(self) -> int:
         """Number k of modes."""
         return self.values.shape[0]
 
+    def expand(self, amplitudes):
+        """``vectors @ amplitudes``: the cell values (n,) or (n, m) of modal amplitudes (k,) or (k, m)."""
+        if self.factors is None:
+            return self.vectors @ amplitudes
+        c, a, r = self.factors
+        b = r @ amplitudes
+        if b.ndim == 1:
+            return (c @ b.reshape(c.shape[1], a.shape[1]) @ a.T).ravel()
+        m = b.shape[1]
+        t = np.tensordot(c, b.reshape(c.shape[1], a.shape[1], m), axes=(1, 0))     # (n_circ, m_a, m)
+        return np.tensordot(t, a, axes=(1, 1)).transpose(0, 2, 1).reshape(-1, m)    # (n_circ, n_axial, m)
+
+    def project(self, cell_values):
+        """``vectors.T @ cell_values``: the modal coordinates (k,) or (k, m) of cell values (n,) or (n, m)."""
+        if self.factors is None:
+            return self.vectors.T @ cell_values
+        c, a, r = self.factors
+        w = np.asarray(cell_values)
+        if w.ndim == 1:
+            return r.T @ (c.T @ w.reshape(c.shape[0], a.shape[0]) @ a).ravel()
+        m = w.shape[1]
+        t = np.tensordot(c, w.reshape(c.shape[0], a.shape[0], m), axes=(0, 0))     # (m_c, n_axial, m)
+        t = np.tensordot(t, a, axes=(1, 0))                                          # (m_c, m, m_a)
+        return r.T @ t.transpose(0, 2, 1).reshape(-1, m)
+
     def displacement(self, load):
         """Radial displacement (m) of the cells under the cell pressures ``load`` (Pa), shape (n,)."""
-        return self.vectors @ (self.values * (self.vectors.T @ np.asarray(load, dtype=float)))
+        return self.expand(self.values * self.project(np.asarray(load, dtype=float)))
 
     def dense(self):
         """The dense (n, n) compliance matrix (m/Pa) this basis represents."""
@@ -85,8 +157,7 @@ class ModalCompliance:
 
     def __repr__(self):
         return (f"ModalCompliance(n={self.vectors.shape[0]}, k={self.n_modes}, values {self.values.min():.3g}.."
-                f"{self.values.max():.3g} m/Pa)")
-
+                f"{self.values.max():.3g} m/Pa{', separable' if self.factors is not None else ''})")
 
 
 def thin_ring_compliance(bearing, modulus, thickness, max_order=None, winkler=0.0):

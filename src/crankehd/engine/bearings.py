@@ -161,7 +161,10 @@ def engine_bearings(engine, *, viscosity=None, radial_clearance=None, grid=None,
         if depth > 0.0:  # the same relief at every angle: the shell's edge is relieved all round
             profile = np.repeat(edge_relief_profile(w, n_axial, depth, length)[None, :], n_circ, axis=0)
         bore = bores.get(f"MB{i + 1}")
-        compliance = None if bore is None else ModalCompliance(bore.vectors, bore.values)
+        compliance = None
+        if bore is not None:   # the patterns' product structure makes the film's products by the modes cheap
+            compliance = (ModalCompliance(bore.vectors, bore.values) if bore.factors is None
+                          else ModalCompliance.separable(*bore.factors, bore.values))
         bearings.append(Bearing(width=w, bore_profile=profile, compliance=compliance, **common))
     return bearings, engine_lubricant(engine, viscosity=viscosity)
 

@@ -61,7 +61,9 @@ class BoreCompliance:
     u: radial displacement m, + opens the gap, relative to the bore ring; the cell area is inside the values).
     ``truncation_error``: largest relative error of the rank-k response against the full pattern basis for a
     cosine load over the lower 120 deg and a sharply peaked load at the axial edge. ``n_patterns``: size of the
-    load-pattern basis it came from.
+    load-pattern basis it came from. ``factors``: (circumferential (n_circ, m_c), axial (n_axial, m_a), rotation
+    (m_c m_a, k)), orthonormal columns with ``vectors = kron(circumferential, axial) @ rotation`` (the patterns'
+    product structure on the tensor grid; ``crankehd.ehd.ModalCompliance.separable`` takes them).
     """
     name: str
     vectors: np.ndarray
@@ -71,6 +73,7 @@ class BoreCompliance:
     diameter: float
     truncation_error: float
     n_patterns: int
+    factors: tuple | None = None
 
     def apply(self, p: np.ndarray) -> np.ndarray:
         """Radial displacement (m) of the cells for cell pressures ``p`` (Pa), flattened axial-fastest."""
@@ -95,19 +98,33 @@ class BoreOperator:
     diameter: float
 
 
+def circumferential_values(theta: np.ndarray, n_harmonics: int) -> np.ndarray:
+    """The patterns' circumferential factors at angles ``theta`` (rad): (n_points, 2 n_harmonics + 1), columns 1,
+    sqrt2 cos theta, sqrt2 sin theta, sqrt2 cos 2 theta, ... (orthonormal in the mean over the circle)."""
+    theta = np.asarray(theta, float)
+    circ = [np.ones_like(theta)]
+    for n in range(1, n_harmonics + 1):
+        circ += [math.sqrt(2.0) * np.cos(n * theta), math.sqrt(2.0) * np.sin(n * theta)]
+    return np.column_stack(circ)
+
+
+def axial_values(zeta: np.ndarray, legendre_degree: int) -> np.ndarray:
+    """The patterns' axial factors at ``zeta = 2 z / L`` in [-1, 1]: (n_points, legendre_degree + 1), columns
+    sqrt(2l + 1) P_l(zeta) (orthonormal in the mean over the width)."""
+    zeta = np.asarray(zeta, float)
+    return np.column_stack([math.sqrt(2 * l + 1) * legendre.legval(zeta, np.eye(legendre_degree + 1)[l])
+                            for l in range(legendre_degree + 1)])
+
+
 def pattern_values(theta: np.ndarray, zeta: np.ndarray, n_harmonics: int, legendre_degree: int) -> np.ndarray:
     """Load patterns at points: (n_points, (2 n_harmonics + 1)(legendre_degree + 1)), orthonormal in the mean.
 
     Columns: circumferential index outer (1, cos theta, sin theta, cos 2 theta, ...), Legendre degree inner.
     ``theta`` rad, ``zeta = 2 z / L`` in [-1, 1].
     """
-    theta = np.asarray(theta, float)
-    circ = [np.ones_like(theta)]
-    for n in range(1, n_harmonics + 1):
-        circ += [math.sqrt(2.0) * np.cos(n * theta), math.sqrt(2.0) * np.sin(n * theta)]
-    axial = [math.sqrt(2 * l + 1) * legendre.legval(np.asarray(zeta, float), np.eye(legendre_degree + 1)[l])
-             for l in range(legendre_degree + 1)]
-    return np.column_stack([c * a for c in circ for a in axial])
+    circ = circumferential_values(theta, n_harmonics)
+    axial = axial_values(zeta, legendre_degree)
+    return (circ[:, :, None] * axial[:, None, :]).reshape(circ.shape[0], -1)
 
 
 def _subdivided_rule(s: int) -> tuple[np.ndarray, np.ndarray]:
@@ -304,12 +321,14 @@ def on_grid(op: BoreOperator, grid: tuple, rank: int | None = None, check_force:
                          f"{op.legendre_degree}: needs n_circ >= {2 * op.n_harmonics + 2}, n_axial >= "
                          f"{op.legendre_degree + 1}")
     theta, zeta = cell_centres(grid, op.width)
-    F = pattern_values(theta, zeta, op.n_harmonics, op.legendre_degree) / math.sqrt(theta.size)
-    Q, R = np.linalg.qr(F)
+    # on the tensor grid the patterns are products, F = kron(F_circ, F_axial): so are the QR's factors
+    circ, circ_r = np.linalg.qr(circumferential_values(theta[::n_axial], op.n_harmonics) / math.sqrt(n_circ))
+    axial, axial_r = np.linalg.qr(axial_values(zeta[:n_axial], op.legendre_degree) / math.sqrt(n_axial))
+    R = np.kron(circ_r, axial_r)
     vals, V = np.linalg.eigh(R @ (0.5 * (op.H + op.H.T)) @ R.T)
     order = np.argsort(vals)[::-1]
     vals, V = np.clip(vals[order], 0.0, None), V[:, order]
-    full = Q @ V
+    full = np.kron(circ, axial) @ V
     k = int(np.count_nonzero(vals > 1e-12 * vals[0])) if rank is None else int(check_range("rank", rank, 1, vals.size))
     loads = check_loads((n_circ, n_axial), op.width, op.diameter / 2.0, check_force)
     err = 0.0
@@ -320,7 +339,7 @@ def on_grid(op: BoreOperator, grid: tuple, rank: int | None = None, check_force:
         err = max(err, float(np.linalg.norm(u_k - u_all) / np.linalg.norm(u_all)))
     return BoreCompliance(name=op.name, vectors=np.ascontiguousarray(full[:, :k]), values=vals[:k].copy(),
                           grid=(n_circ, n_axial), width=op.width, diameter=op.diameter, truncation_error=err,
-                          n_patterns=vals.size)
+                          n_patterns=vals.size, factors=(circ, axial, np.ascontiguousarray(V[:, :k])))
 
 
 # ------------------------------------------------------------------------------------------ the engine's block

@@ -1,4 +1,5 @@
-"""Full multibody cycle of the reference engine: Exudyn crank train (flexible crankshaft) on five EHD main bearings.
+"""Full multibody cycle of the reference engine: Exudyn crank train (flexible crankshaft) on five EHD main bearings
+in the rigid block (``run_cycles`` without a ``housing``).
 
 Run: python examples/cycle.py [OUT_DIR] [--quick]
 A coarse, quick setting (36 x 9 film cells, 1 deg step, at most 3 cycles to the periodic state; ``--quick``: the

@@ -311,6 +311,19 @@ def test_the_default_block_is_flexible_with_the_computed_compliance(tmp_path):
     assert planned("--bore-compliance", "winkler") == ("flexible", "fixed", "winkler")
 
 
+def test_a_grid_too_coarse_for_the_computed_compliance_is_refused_before_any_work(tmp_path, capsys):
+    """The default flexible block's computed compliance needs 34x6 cells (16 harmonics, Legendre degree 5):
+    --grid 24x5 is refused at once, naming the way out; with --block rigid the same grid is planned."""
+    from crankehd.cli.run import plan_run
+    assert main(["run", MODEL, "--speed", "1600", "--grid", "24x5", "--out", str(tmp_path / "a")]) == 2
+    line = _error_line(capsys)
+    assert "--grid 24x5" in line and "at least 34x6" in line and "--block rigid" in line
+    assert not (tmp_path / "a").exists()
+    args = build_parser().parse_args(["run", MODEL, "--speed", "1600", "--grid", "24x5", "--block", "rigid",
+                                      "--out", str(tmp_path / "b")])
+    assert plan_run(args).settings.grid == (24, 5)
+
+
 def test_bore_compliance_settings_are_checked():
     from crankehd.engine import engine_bearings
     from crankehd.errors import InputError

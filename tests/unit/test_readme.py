@@ -107,9 +107,10 @@ def test_the_film_solver_snippet_runs(monkeypatch):
 
 def test_quoted_timings_are_dated_measurements():
     """Times quoted for the quick run and the FE build say where and when they were measured."""
-    for what in ("quick rigid-crank run", "builds\nand caches the FE model"):
-        i = README.index(what)
-        assert "2-core" in README[i:i + 300] and "2026-12-23" in README[i:i + 300], what
+    text = " ".join(README.split())
+    for what in ("quick rigid-crank run", "builds and caches the FE model"):
+        i = text.index(what)
+        assert "2-core" in text[i:i + 300] and "2026-12-23" in text[i:i + 300], what
     assert "about a minute" not in README
 
 

@@ -92,11 +92,14 @@ def test_film_friction_resists_rotation(fired_run):
 def test_cli_run_short(tmp_path, capsys):
     from crankehd.cli import main
     out = tmp_path / "run"
-    # the command's default model (the flexible crankshaft) on a coarse film: 24x5 (16x3 failed in the first
-    # film solve of the flexible crank, centred start with the shell edge relief; 24x5 runs in ~3 s)
+    # the command's default crank train (the flexible crankshaft) in the rigid block on a coarse film: 24x5 (16x3
+    # failed in the first film solve of the flexible crank, centred start with the shell edge relief; 24x5 runs
+    # in ~3 s). The default flexible block's computed compliance needs 34x6 cells and the block FE (about 100 s
+    # cold): its coupled runs are tests/validation/test_mbs_flexible.py and test_engine_bore_compliance.py, on
+    # a coarse block
     code = main(["run", "models/reference_engine.toml", "--speed", "1600", "--cycles", "1", "--degrees", "10",
-                 "--grid", "24x5", "--step-deg", "1", "--run-in-deg", "0", "--out", str(out), "--no-progress",
-                 "--no-plots"])
+                 "--block", "rigid", "--grid", "24x5", "--step-deg", "1", "--run-in-deg", "0", "--out", str(out),
+                 "--no-progress", "--no-plots"])
     assert code == 3  # one cycle cannot show the periodic state
     captured = capsys.readouterr()
     assert "periodic state not checked" in captured.out and "nan" not in captured.out.lower()
@@ -123,8 +126,8 @@ def test_cli_run_film_processes_gives_the_same_cycle(tmp_path):
     for n in (0, 1):
         out = tmp_path / f"p{n}"
         code = main(["run", "models/reference_engine.toml", "--speed", "1600", "--cycles", "1", "--degrees", "6",
-                     "--crankshaft", "rigid", "--grid", "24x5", "--step-deg", "1", "--run-in-deg", "0",
-                     "--film-processes", str(n), "--thermal", "off", "--out", str(out), "--no-progress",
+                     "--crankshaft", "rigid", "--block", "rigid", "--grid", "24x5", "--step-deg", "1",
+                     "--run-in-deg", "0", "--film-processes", str(n), "--thermal", "off", "--out", str(out), "--no-progress",
                      "--no-plots"])
         assert code == 3  # a single cycle: not shown periodic
         tables.append(pd.read_parquet(out / "bearing_loads.parquet"))

@@ -89,7 +89,8 @@ def test_cli_resume_after_ctrl_c(tmp_path, monkeypatch, capsys):
     from crankehd.config import REFERENCE_ENGINE
     from crankehd.mbs import simulate
 
-    argv = ["run", str(REFERENCE_ENGINE), "--speed", "1600", "--crankshaft", "rigid", "--grid", "24x5",
+    argv = ["run", str(REFERENCE_ENGINE), "--speed", "1600", "--crankshaft", "rigid", "--block", "rigid",
+            "--grid", "24x5",
             "--step-deg", "1", "--degrees", "20", "--run-in-deg", "20", "--cycles", "3", "--film-processes", "0",
             "--no-progress", "--no-plots"]
     ref_code = main([*argv, "--out", str(tmp_path / "ref")])

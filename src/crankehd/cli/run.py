@@ -210,6 +210,14 @@ def plan_run(args) -> Plan:
     elif args.modes is not None:
         raise InputError(f"--modes = {args.modes}: needs --crankshaft flexible (the rigid crank has no modes)")
     bore_compliance = args.bore_compliance or bore_compliance_of(args.block)
+    if args.bearings == "ehd" and bore_compliance == "computed":
+        from ..fem.bore_compliance import smallest_grid
+        need = smallest_grid()
+        if grid[0] < need[0] or grid[1] < need[1]:
+            raise InputError(f"--grid {grid[0]}x{grid[1]}: the computed bore compliance (the default with the "
+                             f"flexible block) needs at least {need[0]}x{need[1]} cells to resolve its load "
+                             "patterns; give a finer --grid, or --block rigid (or --bore-compliance winkler) "
+                             "for the assumed Winkler shells")
     if args.mounts is not None and args.block != "flexible":
         raise InputError(f"--mounts = {args.mounts}: needs --block flexible (the rigid block has no mounts)")
     mounts = (args.mounts or DEFAULT_MOUNTS) if args.block == "flexible" else None

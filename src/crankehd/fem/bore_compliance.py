@@ -313,13 +313,21 @@ def check_loads(grid: tuple, width: float, radius: float, force: float = 60e3) -
     return {"cosine": cosine, "edge": edge}
 
 
+def smallest_grid(n_harmonics: int = DEFAULT_N_HARMONICS,
+                  legendre_degree: int = DEFAULT_LEGENDRE_DEGREE) -> tuple[int, int]:
+    """The coarsest film grid (n_circ, n_axial) that resolves the load patterns: the patterns must stay
+    independent on the cells (2 n_harmonics + 1 circumferential functions and a margin, legendre_degree + 1
+    axial ones)."""
+    return 2 * n_harmonics + 2, legendre_degree + 1
+
+
 def on_grid(op: BoreOperator, grid: tuple, rank: int | None = None, check_force: float = 60e3) -> BoreCompliance:
     """The modal compliance of a bore operator on a film grid, truncated to ``rank`` (default: all > 0)."""
     n_circ, n_axial = (int(v) for v in grid)
-    if n_circ < 2 * op.n_harmonics + 2 or n_axial < op.legendre_degree + 1:
+    need = smallest_grid(op.n_harmonics, op.legendre_degree)
+    if n_circ < need[0] or n_axial < need[1]:
         raise InputError(f"grid {grid} is too coarse for {op.n_harmonics} harmonics and Legendre degree "
-                         f"{op.legendre_degree}: needs n_circ >= {2 * op.n_harmonics + 2}, n_axial >= "
-                         f"{op.legendre_degree + 1}")
+                         f"{op.legendre_degree}: needs n_circ >= {need[0]}, n_axial >= {need[1]}")
     theta, zeta = cell_centres(grid, op.width)
     # on the tensor grid the patterns are products, F = kron(F_circ, F_axial): so are the QR's factors
     circ, circ_r = np.linalg.qr(circumferential_values(theta[::n_axial], op.n_harmonics) / math.sqrt(n_circ))

@@ -1,7 +1,8 @@
 """The modal compliance's coupling with the film (Numba kernels): the adjoint's right-hand sides and the outputs'
-partial derivatives with respect to the journal state and, per cell, the gap. The dense products with the modes
-(V a, V^T p, comb^T V) are BLAS calls of the caller (:mod:`crankehd.ehd._modal`): at k ~ 200 modes BLAS's blocked
-product is 3x the speed of a loop here. See ``docs/theory.md`` (reduced compliance).
+partial derivatives with respect to the journal state and, per cell, the gap. The products with the modes (V a,
+V^T p, comb^T V) are the caller's (:mod:`crankehd.ehd._modal`), through ``ModalCompliance.expand`` / ``project``:
+BLAS calls, on the separable factors when the modes have them (at k ~ 200 modes BLAS's blocked product is 3x the
+speed of a loop here). See ``docs/theory.md`` (reduced compliance).
 """
 
 from __future__ import annotations

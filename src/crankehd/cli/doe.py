@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 from ..errors import InputError
+from ..mbs.flexible_block import BLOCK_KINDS
 from ..validate import check_range
 from .checks import check_output_folder
 
@@ -70,7 +71,7 @@ def register(subparsers) -> None:
                    "0.5 as crankehd run)")
     p.add_argument("--crankshaft", choices=["flexible", "rigid"],
                    help="full mode: the crankshaft (default flexible, as crankehd run)")
-    p.add_argument("--block", choices=["flexible", "rigid"],
+    p.add_argument("--block", choices=list(BLOCK_KINDS),
                    help="full mode: the engine block (default flexible with the computed bore compliance, as "
                         "crankehd run; rigid: the assumed Winkler shells)")
     p.add_argument("--model-terms", choices=MODELS, default="2fi", dest="terms",

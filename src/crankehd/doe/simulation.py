@@ -91,6 +91,7 @@ def describe_model(model: dict) -> str:
     """One line for the user: which model the points run."""
     if model["mode"] == "full":
         grid = "x".join(str(g) for g in model["grid"])
+        # (a model recorded before the block option ran the rigid block, the default then)
         text = (f"full: {model['crankshaft']} crankshaft, {model.get('block', 'rigid')} block, {grid} films, "
                 f"{model['step_deg']:g} deg steps")
         return text + (" (the crankehd run default)" if model["same_as_run_default"] else

@@ -73,12 +73,12 @@ class ModalCompliance:
         try:
             s = np.array(values, dtype=float)
         except (TypeError, ValueError):
-            raise InputError("ModalCompliance: vectors and values must be numeric arrays") from None
+            raise InputError("ModalCompliance.values must be a numeric array") from None
         if s.shape != (v.shape[1],):
             raise InputError(f"ModalCompliance.values has shape {s.shape}; allowed ({v.shape[1]},), one per column "
                              "of vectors")
         if not np.all(np.isfinite(s)):
-            raise InputError("ModalCompliance: vectors and values must be finite")
+            raise InputError("ModalCompliance.values must be finite")
         if s.min() < 0.0:
             raise InputError(f"ModalCompliance.values min = {s.min():g} m/Pa; allowed >= 0 (a compliance is "
                              "positive semi-definite)")

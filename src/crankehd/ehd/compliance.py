@@ -66,10 +66,7 @@ class ModalCompliance:
     __slots__ = ("vectors", "values", "factors")
 
     def __init__(self, vectors, values):
-        v = _orthonormal_columns("ModalCompliance.vectors", vectors) if np.ndim(vectors) == 2 else None
-        if v is None:
-            raise InputError(f"ModalCompliance.vectors has shape {np.shape(vectors)}; allowed (n, k) with "
-                             "1 <= k <= n (n cells, k modes)")
+        v = _orthonormal_columns("ModalCompliance.vectors", vectors)
         try:
             s = np.array(values, dtype=float)
         except (TypeError, ValueError):

@@ -64,7 +64,7 @@ def test_gap_adjoint_tangent_matches_the_assembled_gap_jacobian(kind):
                ctx["inv_dt"], ctx["rt_old"], film.b.ambient_pressure, film.sealed, R, Jhr, dummy, ctx["ud"])
     ref = np.empty((4, 8))
     adjoint.adjoint_tangent(W, Jhr, film.indptr, film.indices, ctx["fixed"], film.F, th, film.dhr_dq, film.nvec,
-                      film.ds * film.dz, ctx["r0"], ref)
+                      film.area, ctx["r0"], ref)
     T = np.empty((4, 8))
     adjoint.gap_adjoint_tangent(W, p, th, film.F, film.nb, film.nz, film.ds, film.dz, ctx["um"], ctx["inv_dt"],
                           ctx["rt_old"], film.b.ambient_pressure, film.sealed, ctx["fixed"], film.dhr_dq, film.nvec,

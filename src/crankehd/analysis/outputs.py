@@ -15,12 +15,13 @@ from ..errors import InputError
 #: The meta entries that make a run's configuration: two runs with the same ones compute the same cycle, so a
 #: rerun may replace the earlier files; with another, the folder's results would be a different run's. Missing
 #: entries of an older summary.json take the default on the right (None: not compared; runs before the thermal
-#: option were isothermal: "off"; before the bore-compliance option: "winkler").
+#: option were isothermal: "off"; before the bore-compliance option: "winkler"; with films and before the axial grading:
+#: uniform, 1).
 CONFIGURATION_KEYS = {
     "model": None, "speed_rpm": None, "pressure": None, "crankshaft": None, "bearing_law": None, "grid": None,
     "modes": None, "step_deg": None, "run_in_deg": None, "cycle_deg": 720.0, "configuration": "full",
     "oil_temperature_C": None, "thermal": "off", "block": "rigid", "block_mounts": None,
-    "bore_compliance": "winkler",
+    "bore_compliance": "winkler", "axial_grading": None,
 }
 
 #: Glob patterns of the run's files besides the tables: the maps, the summary, the plots, the batch summary, the
@@ -59,7 +60,9 @@ def run_configuration(meta: dict) -> dict:
         out["model"] = str(Path(out["model"]).resolve())
     if out["grid"] is not None:
         out["grid"] = [int(g) for g in out["grid"]]
-    for k in ("speed_rpm", "step_deg", "run_in_deg", "cycle_deg", "oil_temperature_C"):
+        if out["axial_grading"] is None:     # a run with films from before the option: uniform
+            out["axial_grading"] = 1.0
+    for k in ("speed_rpm", "step_deg", "run_in_deg", "cycle_deg", "oil_temperature_C", "axial_grading"):
         if out[k] is not None:
             out[k] = round(float(out[k]), 9)
     return out

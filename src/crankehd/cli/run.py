@@ -76,6 +76,9 @@ def register(subparsers) -> None:
                    "periodic state: cycle-to-cycle load change < 1%%)")
     p.add_argument("--grid", default=f"{DEFAULT_GRID[0]}x{DEFAULT_GRID[1]}",
                    help="film grid per bearing, circumferential x axial")
+    p.add_argument("--axial-grading", type=float, default=CycleSettings.axial_grading,
+                   help="middle-to-edge ratio of the films' axial cell widths, 1-50 (1: uniform; larger refines "
+                        "toward the edges, where a tilted journal and the bending block load the film)")
     p.add_argument("--step-deg", type=float, default=DEFAULT_STEP_DEG,
                    help="crank-angle step (deg), 0.01-5, halved where a film is thinner than 4 composite "
                         "roughnesses (where asperity contact starts)")
@@ -199,6 +202,7 @@ def plan_run(args) -> Plan:
         engine = with_supply_temperature(engine, args.oil_temperature + CELSIUS)
     speeds = parse_speeds(args)
     grid = parse_grid(args.grid)
+    check_range("--axial-grading", args.axial_grading, 1.0, 50.0)
     check_range("--step-deg", args.step_deg, 0.01, 5.0, unit="deg")
     check_range("--cycles", args.cycles, 1, 50)
     check_range("--degrees", args.degrees, 0.0, 720.0, unit="deg", low_inclusive=False)
@@ -239,7 +243,8 @@ def plan_run(args) -> Plan:
     for folder in folders.values():
         if folder.exists() and not folder.is_dir():
             raise InputError(f"--out: {folder} is a file; the batch writes each speed to a folder of that name")
-    settings = CycleSettings(crankshaft=args.crankshaft, grid=grid, step_deg=args.step_deg,
+    settings = CycleSettings(crankshaft=args.crankshaft, grid=grid, axial_grading=args.axial_grading,
+                             step_deg=args.step_deg,
                              max_cycles=args.cycles, cycle_deg=args.degrees, run_in_deg=args.run_in_deg,
                              warmup_cycles=args.warmup_cycles,
                              film_processes=args.film_processes, configuration=CONFIGURATIONS[args.configuration],
@@ -260,6 +265,7 @@ def plan_run(args) -> Plan:
             "model": str(args.model), "speed_rpm": float(speed), "pressure": pressure_label(args, curves[speed]),
             "crankshaft": args.crankshaft, "bearing_law": args.bearings,
             "grid": list(grid) if args.bearings == "ehd" else None,
+            "axial_grading": args.axial_grading if args.bearings == "ehd" else None,
             "modes": (modes or None) if args.crankshaft == "flexible" else 0,  # None: the full basis, known later
             "step_deg": args.step_deg, "run_in_deg": args.run_in_deg, "cycle_deg": args.degrees,
             "configuration": settings.configuration, "block": args.block, "block_mounts": mounts,

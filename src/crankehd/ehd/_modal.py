@@ -2,8 +2,8 @@
 :class:`crankehd.ehd._newton.FilmNewton` that solves the film with a :class:`crankehd.ehd.compliance.ModalCompliance`
 and gives its tangent with the deformation adjusting.
 
-The deformation is ``u = V a`` with the k modal amplitudes a (m) as extra unknowns: ``r(a) = s * (V^T (p + p_b)(a))
-- a = 0``, the film's (p, theta) solved at the gap ``h_rigid + V a`` for each a (a nonlinear Schur complement: the
+The deformation is ``u = V a`` with the k modal amplitudes a (m) as extra unknowns: ``r(a) = s * (V^T W (p +
+p_b)(a)) - a = 0`` (W the cells' area weights of a graded grid, I on a uniform one), the film's (p, theta) solved at the gap ``h_rigid + V a`` for each a (a nonlinear Schur complement: the
 film is eliminated by its own Newton). A quasi-Newton on a around it: ``a += H r`` with H the inverse of
 ``I - S K_aa`` (``K_aa = d(V^T (p + p_b))/da`` from the adjoint of the converged film, k transposed solves on its
 factorisation), kept between evaluations and improved by Broyden's update after each step; recomputed when a step
@@ -49,6 +49,7 @@ class ModalCoupling:
         if mc is None:
             return
         self.mV, self.ms = mc.vectors, mc.values
+        self._modal_loads = np.ascontiguousarray(mc.load_directions())   # d(V^T W (p + p_b))/d(p + p_b)
         k = mc.n_modes
         self._modal_H = None         # inverse of I - S K_aa (quasi-Newton matrix, kept between evaluations)
         self._modal_a = np.zeros(k)  # amplitudes of the last solve ...
@@ -135,7 +136,7 @@ class ModalCoupling:
         into the shell gives film pressures of 1e14 Pa, where the amplitudes' Newton has no useful slope; the
         local stand-in deforms the bore as the compliance's own diagonal would, solved cell by cell."""
         V, s = self.mV, self.ms
-        local = float(np.mean((V * V) @ s))
+        local = float(np.mean(self.modal.local_compliance()))
         surf = self.k_surf
         sub = dict(ctx, hr=ctx["hr_rigid"], u_old=ctx["u_old_total"], winkler=ctx["winkler"] + local)
         self.k_surf = (surf[0] + local,) + tuple(surf[1:])
@@ -146,7 +147,7 @@ class ModalCoupling:
         finally:
             self.k_surf = surf
         self.last_lu = None      # (a factorisation of the stand-in's matrix)
-        return s * (V.T @ (p1 + self.F[nodes.F_PB]))
+        return s * self.modal.project(p1 + self.F[nodes.F_PB])
 
     def _broyden(self, da, dr):
         """Broyden's ("good") update of the inverse H of I - S K_aa from the step da and the residual change dr
@@ -172,7 +173,7 @@ class ModalCoupling:
         nf = 5 if friction else 4
         G = np.empty((n, nf + k))
         modal.modal_adjoint_rhs(self.prim, self.phia, self.phib, fixed, ctx["cavitation"], ctx["p0"], F, self.nvec,
-                                V, nf, G)
+                                self._modal_loads, nf, G)
         ghr = np.zeros(0)
         if friction:
             parts = self._friction_partials(ctx, p, th)
@@ -192,9 +193,9 @@ class ModalCoupling:
                           np.zeros_like(self.J), ctx["ud"])
         Xq, comb = np.empty((nf + k, 8)), np.empty((n, nf + k))
         modal.modal_partials(np.ascontiguousarray(W), Jhr, self.indptr, self.indices, fixed, F, th, self.dhr_dq,
-                             self.nvec, V, ghr, nf, self.ds * self.dz, ctx["inv_dt"], ctx["r0"], Xq, comb)
+                             self.nvec, V, ghr, nf, self.area, ctx["inv_dt"], ctx["r0"], Xq, comb)
         with one_blas_thread():
-            Xa = self.modal.project(comb).T
+            Xa = self.modal.expand_transposed(comb).T
         spin = self._friction_tangent(ctx, p, th, W, Jhr, parts)[2] if friction else None
         self._modal_H = np.linalg.inv(np.eye(k) - s[:, None] * Xa[nf:])
         self.n_modal_jacobian += 1
@@ -212,7 +213,7 @@ class ModalCoupling:
         dadx = HS @ Xq[nf:]
         self._modal_dadx = dadx
         # d a / d u_old: the history enters as the gap rate's -u_old / dt
-        rate = np.where(ctx["fixed"], 0.0, self.ds * self.dz * self.F[nodes.F_RHO] * th * self.F[nodes.F_PHI])
+        rate = np.where(ctx["fixed"], 0.0, self.area * self.F[nodes.F_RHO] * th * self.F[nodes.F_PHI])
         self._modal_dadh = (HS, np.ascontiguousarray(W[:, nf:]), rate * (ctx["inv_dt"] / ctx["r0"]))
         T = Xq[:nf] + Xa[:nf] @ dadx
         extra = None

@@ -45,9 +45,12 @@ class FilmNewton(AdjointTangent, ModalCoupling):
         self.n = n = nt * nz
         self.radius = bearing.radius
         self.ds = self.radius * 2 * np.pi / nt
-        self.dz = bearing.width / nz
+        # axial cell widths (m, (nz,)) and centres: uniform, or graded toward the edges (Bearing.axial_grading)
+        self.dz = np.full(1, bearing.width) if self.sealed else bearing.axial_widths()
+        self.dz_mean = bearing.width / nz
         self.angle = (np.arange(nt) + 0.5) * (2 * np.pi / nt)
-        self.zc = -0.5 * bearing.width + (np.arange(nz) + 0.5) * self.dz
+        self.zc = np.zeros(1) if self.sealed else bearing.cell_z()
+        self.area = np.ascontiguousarray(np.tile(self.ds * self.dz, nt))     # cell areas (m^2), (n,)
         a = np.repeat(self.angle, nz)
         z = np.tile(self.zc, nt)
         self.sa, self.ca, self.zz = np.sin(a), np.cos(a), z
@@ -55,7 +58,7 @@ class FilmNewton(AdjointTangent, ModalCoupling):
         self.dhr_dq = np.ascontiguousarray(np.column_stack([self.sa, -self.ca, z * self.ca, z * self.sa]))
         # generalised force directions: d(Fx, Fy, Mx, My) / d(p + p_b)_k (N per Pa)
         self.nvec = np.ascontiguousarray(np.column_stack([self.sa, -self.ca, z * self.ca, z * self.sa])
-                                         * (self.ds * self.dz))
+                                         * self.area[:, None])
         self.indptr, self.indices, self.nb, self.pos = nodes.build_pattern(nt, nz, self.sealed)
         nnz = self.indices.shape[0]
         self.F = np.zeros((nodes.N_FIELDS, n))
@@ -494,7 +497,7 @@ class FilmNewton(AdjointTangent, ModalCoupling):
             uref = self.uref
         self.uref = uref
         p0 = max(6.0 * self.eta0 * uref * self.radius / b.radial_clearance ** 2, 1.0)
-        r0 = self.rho0 * uref * b.radial_clearance * self.dz
+        r0 = self.rho0 * uref * b.radial_clearance * self.dz_mean
         if not supply_line:     # the feed cells only: the same (read-only) arrays at every call
             if self._feed_fix is None:
                 fixed = self.feed.copy()

@@ -294,7 +294,7 @@ class AdjointTangent:
         if self._tangent_work is None:     # (assemble overwrites them: kept between calls)
             self._tangent_work = (np.zeros_like(self.J), np.zeros_like(self.J), np.zeros(n), np.empty((n, 12)))
         Jhr, dummy, Rtmp, Vwork = self._tangent_work
-        area = self.ds * self.dz
+        area = self.area
         fixed = ctx["fixed"]
         if self.Cd is None:
             G = self._adjoint_rhs_buffer(5 if friction else 4)
@@ -342,7 +342,7 @@ class AdjointTangent:
                                            state=None)
                 Y[:, col] = yc
         # generalised force directions: d(Fx, Fy, Mx, My)/d(p + p_b)_k
-        nvec = np.column_stack([self.sa, -self.ca, self.zz * self.ca, self.zz * self.sa]) * area
+        nvec = np.column_stack([self.sa, -self.ca, self.zz * self.ca, self.zz * self.sa]) * area[:, None]
         T = nvec.T @ Y
         return T[:, :4].copy(), T[:, 4:].copy(), None
 
@@ -375,7 +375,7 @@ class AdjointTangent:
         gp, gth, ghr, dw = parts
         row = np.empty(8)
         adjoint.adjoint_row(np.ascontiguousarray(W[:, 4]), Jhr, self.indptr, self.indices, ctx["fixed"], self.F, th,
-                      self.dhr_dq, self.ds * self.dz, ctx["r0"], ghr, row)
+                      self.dhr_dq, self.area, ctx["r0"], ghr, row)
         dom = 1e-3 * max(abs(ctx["omega_j"]), 1.0)
         dR = []
         for sgn in (1.0, -1.0):
@@ -401,7 +401,7 @@ class AdjointTangent:
                    ctx["inv_dt"], ctx["rt_old"], self.b.ambient_pressure, self.sealed, np.zeros(n), Jhr, dummy,
                    ctx["ud"])
         Mhr = sp.csc_matrix((Jhr, self.indices, self.indptr), shape=(n, n))
-        rate = self.ds * self.dz * F[nodes.F_RHO] * th * F[nodes.F_PHI] * ctx["inv_dt"]
+        rate = self.area * F[nodes.F_RHO] * th * F[nodes.F_PHI] * ctx["inv_dt"]
         dpdp = 1.0 + F[nodes.D_P + 4]
         fixed = ctx["fixed"]
         state = {"lu": lu}

@@ -7,8 +7,9 @@ A journal tilted by the small angles (tilt_x, tilt_y) about the block's x and y 
 ``x(z) = x + tilt_y z``, ``y(z) = y - tilt_x z`` (z axial, from the bearing's mid-plane).
 
 The grid is shell-fixed, finite-volume, cell-centred: ``grid = (n_circumferential, n_axial)`` cells, cell ``i`` at
-angle ``(i + 1/2) 2 pi / n_circumferential``, cell ``j`` at ``z = -L/2 + (j + 1/2) L / n_axial``. Numbering is
-axial-fastest, ``k = i n_axial + j``.
+angle ``(i + 1/2) 2 pi / n_circumferential``; axially uniform (cell ``j`` at ``z = -L/2 + (j + 1/2) L / n_axial``)
+or graded toward both edges (:func:`graded_axial_widths`), the centre of each cell midway between its faces.
+Numbering is axial-fastest, ``k = i n_axial + j``.
 """
 
 from __future__ import annotations
@@ -32,6 +33,52 @@ DEFAULT_GRID = (150, 24)
 #: boundary-lubricated metal pairs (textbook range, e.g. Hutchings & Shipway, Tribology, 2nd ed. 2017, chapter on
 #: boundary lubrication; the exact table was not re-checked). A declared default: set it per bearing.
 DEFAULT_BOUNDARY_FRICTION = 0.1
+
+
+def graded_axial_widths(width, n_axial, grading=1.0):
+    """Axial cell widths (m) of a grid refined symmetrically toward both edges, shape (n_axial,).
+
+    The faces are ``z_f = (L/2) tanh(beta s_f) / tanh(beta)`` at ``s_f = -1 + 2 f / n_axial``, f = 0..n_axial (a
+    smooth one-sided-tanh stretching; Thompson, Warsi & Mastin, Numerical Grid Generation, North-Holland 1985,
+    ch. VIII, "one-dimensional stretching functions"), with ``cosh(beta)^2 = grading``: the spacing's slope at the
+    middle over its slope at an edge is ``grading``, so the middle cell is about ``grading`` times the edge cell.
+    Why: a tilted journal and a bending block load the film at its edges, where the pressure falls from its peak to
+    the ambient over a fraction of a uniform cell.
+
+    Parameters
+    ----------
+    width : float
+        Bearing width L (m), > 0.
+    n_axial : int
+        Axial cells, >= 1.
+    grading : float
+        Middle-to-edge spacing ratio (-), in [1, 50]; 1 gives the uniform grid exactly.
+
+    Returns
+    -------
+    ndarray
+        The widths (m), symmetric, summing to L.
+    """
+    check_positive("graded_axial_widths width", width, unit="m")
+    check_range("Bearing.axial_grading", grading, 1.0, 50.0)
+    n = int(n_axial)
+    if grading == 1.0:
+        return np.full(n, width / n)
+    beta = math.acosh(math.sqrt(grading))
+    s = -1.0 + 2.0 * np.arange(n + 1) / n
+    faces = 0.5 * width * np.tanh(beta * s) / math.tanh(beta)
+    faces[0], faces[-1] = -0.5 * width, 0.5 * width
+    return np.diff(faces)
+
+
+def axial_cell_centres(width, n_axial, grading=1.0):
+    """Axial cell-centre coordinates (m) from the mid-plane, shape (n_axial,), each midway between its cell's faces
+    (:func:`graded_axial_widths`)."""
+    n = int(n_axial)
+    if grading == 1.0:
+        return -0.5 * width + (np.arange(n) + 0.5) * (width / n)
+    w = graded_axial_widths(width, n, grading)
+    return -0.5 * width + np.cumsum(w) - 0.5 * w
 
 
 @dataclass(frozen=True)
@@ -111,6 +158,9 @@ class Bearing:
     grid : (int, int)
         (circumferential, axial) cells; default :data:`DEFAULT_GRID`. At least (8, 2) (axial 1 only with
         ``sealed_ends``-type long-bearing solves, which use 1 automatically).
+    axial_grading : float
+        Middle-to-edge ratio of the axial cell widths (-), in [1, 50]; 1 (default) = uniform, > 1 refines toward
+        both edges (:func:`graded_axial_widths`).
     grooves, oil_holes : tuple
         :class:`Groove` / :class:`OilHole` features, held at ``supply_pressure``.
     supply_pressure : float
@@ -167,6 +217,7 @@ class Bearing:
     width: float
     radial_clearance: float
     grid: tuple = DEFAULT_GRID
+    axial_grading: float = 1.0
     grooves: tuple = ()
     oil_holes: tuple = ()
     supply_pressure: float = 0.0
@@ -202,6 +253,7 @@ class Bearing:
         check_range("Bearing.grid[0] (circumferential cells)", nt, 8, 4000)
         check_range("Bearing.grid[1] (axial cells)", nz, 2, 1000)
         object.__setattr__(self, "grid", (nt, nz))
+        object.__setattr__(self, "axial_grading", check_range("Bearing.axial_grading", self.axial_grading, 1.0, 50.0))
         for g in self.grooves:
             if not isinstance(g, Groove):
                 raise InputError(f"Bearing.grooves must hold Groove objects, got {g!r}")
@@ -247,6 +299,7 @@ class Bearing:
             if self.compliance.vectors.shape[0] != nt * nz:
                 raise InputError(f"Bearing.compliance (ModalCompliance) has {self.compliance.vectors.shape[0]} "
                                  f"rows; allowed {nt * nz}, the cells of the grid {self.grid}")
+            self._check_compliance_weights()
             factors = self.compliance.factors
             if factors is not None and (factors[0].shape[0], factors[1].shape[0]) != (nt, nz):
                 raise InputError(f"Bearing.compliance (separable ModalCompliance) has {factors[0].shape[0]} x "
@@ -265,6 +318,17 @@ class Bearing:
             if not self.feed_mask().any():
                 raise InputError(f"Bearing: the grooves/oil holes cover no cell centre of the grid {self.grid}; "
                                  "refine the grid or widen the feature")
+
+    def _check_compliance_weights(self):
+        """A ModalCompliance's cell weights must be this grid's area weights (a uniform grid: none, or all 1)."""
+        mine = self.cell_weights()
+        theirs = self.compliance.weights
+        theirs = np.ones_like(mine) if theirs is None else theirs
+        dev = float(np.max(np.abs(theirs - mine)))
+        if dev > 1e-9:
+            raise InputError(f"Bearing.compliance (ModalCompliance) was built on other axial cells: its weights "
+                             f"differ from this grid's (axial_grading = {self.axial_grading:g}) by up to {dev:.3g}; "
+                             "build it on the bearing's cells (fem.bore_compliance.on_grid(..., axial_widths=))")
 
     def _set_surface_roughness(self):
         """Validate the two surface roughnesses (if given) and set the composite ``roughness`` from them."""
@@ -321,10 +385,18 @@ class Bearing:
         nt = self.grid[0]
         return (np.arange(nt) + 0.5) * (2 * np.pi / nt)
 
+    def axial_widths(self):
+        """Axial cell widths (m), shape (n_axial,) (:func:`graded_axial_widths`)."""
+        return graded_axial_widths(self.width, self.grid[1], self.axial_grading)
+
     def cell_z(self):
-        """Axial cell-centre coordinates (m), shape (n_axial,)."""
-        nz = self.grid[1]
-        return -0.5 * self.width + (np.arange(nz) + 0.5) * (self.width / nz)
+        """Axial cell-centre coordinates (m), shape (n_axial,): midway between each cell's faces."""
+        return axial_cell_centres(self.width, self.grid[1], self.axial_grading)
+
+    def cell_weights(self):
+        """Cell areas over their mean (-), shape (n_circ n_axial,) axial-fastest: 1 on a uniform grid."""
+        nt, nz = self.grid
+        return np.tile(self.axial_widths() * (nz / self.width), nt)
 
     def feed_mask(self):
         """Boolean (n_circ, n_axial): cells inside a groove or oil hole (held at the supply pressure)."""

@@ -20,8 +20,9 @@ __all__ = ["ModalCompliance", "thin_ring_compliance", "ORTHONORMAL_TOL"]
 ORTHONORMAL_TOL = 1e-8
 
 
-def _orthonormal_columns(name, m):
-    """m as a float array with orthonormal columns (within ORTHONORMAL_TOL), or an InputError naming ``name``."""
+def _orthonormal_columns(name, m, weights=None):
+    """m as a float array with orthonormal columns (within ORTHONORMAL_TOL; in the inner product weighted by
+    ``weights`` (n,) when given), or an InputError naming ``name``."""
     try:
         v = np.array(m, dtype=float)
     except (TypeError, ValueError):
@@ -30,26 +31,46 @@ def _orthonormal_columns(name, m):
         raise InputError(f"{name} has shape {v.shape}; allowed (n, k) with 1 <= k <= n")
     if not np.all(np.isfinite(v)):
         raise InputError(f"{name} must be finite")
-    dev = float(np.max(np.abs(v.T @ v - np.eye(v.shape[1]))))
+    gram = v.T @ v if weights is None else v.T @ (weights[:, None] * v)
+    dev = float(np.max(np.abs(gram - np.eye(v.shape[1]))))
     if dev > ORTHONORMAL_TOL:
-        raise InputError(f"{name} are not orthonormal: max |V^T V - I| = {dev:.3g}; allowed <= {ORTHONORMAL_TOL:g} "
-                         "(orthonormalise them, e.g. by an eigen-decomposition or a QR)")
+        inner = "V^T V" if weights is None else "V^T diag(weights) V"
+        raise InputError(f"{name} are not orthonormal: max |{inner} - I| = {dev:.3g}; allowed <= "
+                         f"{ORTHONORMAL_TOL:g} (orthonormalise them, e.g. by an eigen-decomposition or a QR)")
     v = np.ascontiguousarray(v)
     v.setflags(write=False)
     return v
 
 
+def _cell_weights(name, weights, n):
+    """The cell weights (n,) as a read-only float array (finite, > 0), or an InputError naming ``name``."""
+    try:
+        w = np.array(weights, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a numeric array") from None
+    if w.shape != (n,):
+        raise InputError(f"{name} has shape {w.shape}; allowed ({n},), one per cell")
+    if not np.all(np.isfinite(w)) or w.min() <= 0.0:
+        raise InputError(f"{name} must be finite and > 0 (the cells' areas over their mean); min = {w.min():g}")
+    w.setflags(write=False)
+    return w
+
+
 class ModalCompliance:
-    """A bore compliance in reduced (modal) form: ``u = vectors @ (values * (vectors.T @ (p + p_b)))``.
+    """A bore compliance in reduced (modal) form: ``u = vectors @ (values * (vectors.T @ (weights * (p + p_b))))``.
 
     Parameters
     ----------
     vectors : array (n, k)
         Orthonormal columns on the cell vector (n = n_circ n_axial cells in the grid's axial-fastest order,
-        ``vectors.T @ vectors = I`` within :data:`ORTHONORMAL_TOL`), 1 <= k <= n: the compliance's eigenvectors
-        (or any orthonormal basis that diagonalises it).
+        ``vectors.T @ diag(weights) @ vectors = I`` within :data:`ORTHONORMAL_TOL`), 1 <= k <= n: the
+        compliance's eigenvectors (or any such basis that diagonalises it).
     values : array (k,)
         The compliance's eigenvalues (m/Pa), finite and >= 0.
+    weights : array (n,) or None
+        The cells' areas over their mean (-), > 0; None: a uniform grid (all 1). On a graded grid the modal loads
+        are the area-weighted projections of the pressure, so that the modes see the film's forces: the operator
+        is self-adjoint in the area-weighted inner product (reciprocity between cell forces and displacements).
 
     Notes
     -----
@@ -63,10 +84,12 @@ class ModalCompliance:
     (a block FE's load patterns): the same operator, with products by the modes at a fraction of the cost.
     """
 
-    __slots__ = ("vectors", "values", "factors")
+    __slots__ = ("vectors", "values", "factors", "weights")
 
-    def __init__(self, vectors, values):
-        v = _orthonormal_columns("ModalCompliance.vectors", vectors)
+    def __init__(self, vectors, values, weights=None):
+        n = np.shape(vectors)[0] if np.ndim(vectors) == 2 else 0
+        w = None if weights is None else _cell_weights("ModalCompliance.weights", weights, n)
+        v = _orthonormal_columns("ModalCompliance.vectors", vectors, w)
         try:
             s = np.array(values, dtype=float)
         except (TypeError, ValueError):
@@ -80,11 +103,11 @@ class ModalCompliance:
             raise InputError(f"ModalCompliance.values min = {s.min():g} m/Pa; allowed >= 0 (a compliance is "
                              "positive semi-definite)")
         s.setflags(write=False)
-        self.vectors, self.values = v, s
+        self.vectors, self.values, self.weights = v, s, w
         self.factors = None   # (circumferential, axial, rotation) of a separable basis, see separable()
 
     @classmethod
-    def separable(cls, circumferential, axial, rotation, values):
+    def separable(cls, circumferential, axial, rotation, values, axial_weights=None):
         """A modal compliance with ``vectors = kron(circumferential, axial) @ rotation``.
 
         Parameters
@@ -92,11 +115,15 @@ class ModalCompliance:
         circumferential : array (n_circ, m_c)
             Orthonormal columns over the grid's circumferential cells (e.g. an orthonormalised Fourier basis).
         axial : array (n_axial, m_a)
-            Orthonormal columns over its axial cells (e.g. orthonormalised Legendre polynomials).
+            Orthonormal columns over its axial cells (e.g. orthonormalised Legendre polynomials), in the inner
+            product weighted by ``axial_weights``.
         rotation : array (m_c m_a, k)
             Orthonormal columns: the modes as combinations of the products, the circumferential index outer.
         values : array (k,)
             The eigenvalues (m/Pa), as for the constructor.
+        axial_weights : array (n_axial,) or None
+            The axial cells' widths over their mean (-); None: uniform. The cells' weights are these, repeated
+            for every circumferential cell.
 
         Returns
         -------
@@ -105,12 +132,15 @@ class ModalCompliance:
             instead of O(n k).
         """
         c = _orthonormal_columns("ModalCompliance.separable circumferential", circumferential)
-        a = _orthonormal_columns("ModalCompliance.separable axial", axial)
+        wa = None
+        if axial_weights is not None:
+            wa = _cell_weights("ModalCompliance.separable axial_weights", axial_weights, np.shape(axial)[0])
+        a = _orthonormal_columns("ModalCompliance.separable axial", axial, wa)
         r = _orthonormal_columns("ModalCompliance.separable rotation", rotation)
         if r.shape[0] != c.shape[1] * a.shape[1]:
             raise InputError(f"ModalCompliance.separable rotation has {r.shape[0]} rows; allowed "
                              f"{c.shape[1] * a.shape[1]} (circumferential columns x axial columns)")
-        out = cls(np.kron(c, a) @ r, values)
+        out = cls(np.kron(c, a) @ r, values, None if wa is None else np.tile(wa, c.shape[0]))
         out.factors = (c, a, r)
         return out
 
@@ -132,7 +162,24 @@ class ModalCompliance:
         return np.tensordot(t, a, axes=(1, 1)).transpose(0, 2, 1).reshape(-1, m)    # (n_circ, n_axial, m)
 
     def project(self, cell_values):
-        """``vectors.T @ cell_values``: the modal coordinates (k,) or (k, m) of cell values (n,) or (n, m)."""
+        """``vectors.T @ (weights * cell_values)``: the modal coordinates (k,) or (k, m) of cell values (n,) or
+        (n, m) (of a load: its modal loads; of a displacement ``expand(a)``: ``a``)."""
+        w = np.asarray(cell_values)
+        if self.weights is not None:
+            w = (self.weights * w.T).T
+        return self.expand_transposed(w)
+
+    def load_directions(self):
+        """``weights * vectors`` (n, k): d(modal loads)/d(cell pressures), the rows of :meth:`project`."""
+        return self.vectors if self.weights is None else self.weights[:, None] * self.vectors
+
+    def local_compliance(self):
+        """The operator's diagonal (n,) (m/Pa): each cell's displacement per unit pressure on itself."""
+        d = (self.vectors * self.vectors) @ self.values
+        return d if self.weights is None else d * self.weights
+
+    def expand_transposed(self, cell_values):
+        """``vectors.T @ cell_values`` (the transpose of :meth:`expand`, unweighted): (k,) or (k, m)."""
         if self.factors is None:
             return self.vectors.T @ cell_values
         c, a, r = self.factors
@@ -150,7 +197,7 @@ class ModalCompliance:
 
     def dense(self):
         """The dense (n, n) compliance matrix (m/Pa) this basis represents."""
-        return (self.vectors * self.values) @ self.vectors.T
+        return (self.vectors * self.values) @ self.load_directions().T
 
     def __repr__(self):
         return (f"ModalCompliance(n={self.vectors.shape[0]}, k={self.n_modes}, values {self.values.min():.3g}.."
@@ -176,7 +223,8 @@ def thin_ring_compliance(bearing, modulus, thickness, max_order=None, winkler=0.
     Parameters
     ----------
     bearing : Bearing
-        Grid and radius (the modes are sampled at its cell centres, axially uniform).
+        Grid and radius (the modes are sampled at its cell centres, axially uniform; on a graded grid the
+        ring takes the area-weighted axial mean).
     modulus : float
         Young's modulus E of the ring (Pa), > 0.
     thickness : float
@@ -209,13 +257,17 @@ def thin_ring_compliance(bearing, modulus, thickness, max_order=None, winkler=0.
             if np.linalg.norm(v) > 1e-8 * math.sqrt(nt):    # (the Nyquist order has no cos on the grid)
                 cols.append(v)
                 vals.append(lam)
+    # the ring responds to the area-weighted axial mean of the pressure: modes W-orthonormal (W the cells' area
+    # weights, 1 on a uniform grid)
+    w = bearing.cell_weights()
+    root = np.sqrt(w)
     V = np.repeat(np.array(cols).T, nz, axis=0)
-    V /= np.linalg.norm(V, axis=0)
+    V /= np.sqrt(np.sum(w[:, None] * V * V, axis=0))
     vals = np.array(vals) + winkler
     if winkler > 0.0:
-        q, _ = np.linalg.qr(np.hstack([V, np.eye(V.shape[0])]))
-        complement = q[:, V.shape[1]:V.shape[0]]
+        q, _ = np.linalg.qr(np.hstack([root[:, None] * V, np.eye(V.shape[0])]))
+        complement = q[:, V.shape[1]:V.shape[0]] / root[:, None]
         V = np.hstack([V, complement])
         vals = np.concatenate([vals, np.full(complement.shape[1], winkler)])
     order = np.argsort(-vals, kind="stable")
-    return ModalCompliance(V[:, order], vals[order])
+    return ModalCompliance(V[:, order], vals[order], None if bearing.axial_grading == 1.0 else w)

@@ -130,7 +130,7 @@ class EnergyField:
                                     film.gamma_l, film.n_l, b.ambient_pressure, snap.fixed, east, north, edge,
                                     self.D, model.adiabatic_walls)
         t_s = model.supply_temperature
-        area = film.ds * film.dz
+        area = film.area
         transient = previous is not None and snap.inv_dt > 0.0 and snap.rt_old is not None
         heat_capacity = 0.0
         if transient:
@@ -143,7 +143,7 @@ class EnergyField:
             t_h, res = model.housing_temperature, model.shell_resistance
         else:
             t_h, res = model.shell_temperature, 0.0
-        m_ref = film.rho0 * max(abs(snap.um), 1e-3) * b.radial_clearance * film.dz     # a cell's Couette flow
+        m_ref = film.rho0 * max(abs(snap.um), 1e-3) * b.radial_clearance * film.dz_mean     # a cell's Couette flow
         flows = (east, north, edge, 1e-12 * m_ref, 1e-6 * m_ref)
         t_j = (model.journal_temperature if journal_temperature in (None, "adiabatic")
                else float(journal_temperature))
@@ -164,11 +164,11 @@ class EnergyField:
                 T, _, _, _ = self._field(film, snap, flows, model, cp, k_oil, t_j, t_h, res, lu)
         o = self.out
         ek.heat_accounts(T, snap.theta, snap.F, film.nb, snap.fixed, east, north, edge, self.D, self.W, cp, t_s, t_h,
-                         res, o)
+                         res, film.area, o)
         storage = 0.0
         if transient:   # heat stored in the oil over the step, relative to the supply temperature (W)
-            now = float(np.sum(snap.F[ek.F_RHO] * snap.theta * snap.F[ek.F_HT] * (T - t_s) * ~snap.fixed))
-            storage = cp * area * now * snap.inv_dt - float(np.sum(self.store * (self.t_old - t_s)))
+            now = float(np.sum(area * snap.F[ek.F_RHO] * snap.theta * snap.F[ek.F_HT] * (T - t_s) * ~snap.fixed))
+            storage = cp * now * snap.inv_dt - float(np.sum(self.store * (self.t_old - t_s)))
         if not model.adiabatic_walls:     # the asperity friction heat goes into the solids (Blok's partition)
             o[2] += model.contact_heat_to_shell * contact
             o[3] += (1.0 - model.contact_heat_to_shell) * contact
@@ -176,7 +176,7 @@ class EnergyField:
                           heat_to_shell=float(o[2]), heat_to_journal=float(o[3]), max_temperature=float(o[5]),
                           outflow_temperature=float(o[7]), mean_temperature=float(o[6]), supply_temperature=t_s,
                           journal_temperature=float(t_j), shell_temperature=float(o[8]), pressure_work=float(work),
-                          journal_conductance=float(g_j), shell_area=float(film.n * film.ds * film.dz),
+                          journal_conductance=float(g_j), shell_area=float(film.area.sum()),
                           shell_conductance=float(g_s), journal_shell_conductance=float(g_js),
                           shell_journal_conductance=float(g_sj), heat_to_storage=storage)
         return T, bal
@@ -210,7 +210,7 @@ class EnergyField:
         """Assemble and solve at journal temperature t_j (K) (with the factorisation ``lu`` of this state's matrix
         when given; ``store``: the storage per cell, W/K, default the step's); returns (T, heat into the journal
         and into the shell (W), the LU)."""
-        ek.wall_coefficients(snap.theta, snap.F, film.ds * film.dz, k_oil, t_j, t_h, res, model.adiabatic_walls,
+        ek.wall_coefficients(snap.theta, snap.F, film.area, k_oil, t_j, t_h, res, model.adiabatic_walls,
                              self.W)
         east, north, edge, eps, m_fix = flows
         ek.assemble_energy(film.nb, film.pos, film.nz, snap.fixed, east, north, edge, self.D, self.W, cp,

@@ -366,4 +366,4 @@ class FilmSolver:
     def oil_mass(self) -> float:
         """Oil mass held in the film at the last evaluation (kg), sum of rho theta h_T over the cells."""
         film = self._film
-        return float(np.sum(film.F[nodes.F_RHO] * self._th * film.F[nodes.F_HT]) * film.ds * film.dz)
+        return float(np.sum(film.F[nodes.F_RHO] * self._th * film.F[nodes.F_HT] * film.area))

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..config import Engine, load_engine
 from ..ehd import Bearing, Groove, Lubricant, ModalCompliance
-from ..ehd.bearing import DEFAULT_GRID
+from ..ehd.bearing import DEFAULT_GRID, axial_cell_centres, graded_axial_widths
 from ..ehd.contact import composite_modulus, greenwood_tripp_K
 from ..errors import InputError
 from ..validate import check_range
@@ -25,26 +25,26 @@ CELSIUS = 273.15
 BORE_COMPLIANCES = ("winkler", "computed")
 
 
-def edge_relief_profile(width, n_axial, depth, length):
+def edge_relief_profile(width, n_axial, depth, length, axial_grading=1.0):
     """Radial bore relief at the axial cell centres of a shell (m, + = larger gap), shape (n_axial,).
 
     Parabolic run-out over ``length`` m from each edge to ``depth`` m at the edge:
     ``depth * ((|z| - (width/2 - length)) / length)^2`` for ``|z| > width/2 - length``, 0 inside: an assumed
     smooth shape for a crowned shell or for the edge wear a shell takes when it runs in under a tilted journal
-    (the values are declared in the engine TOML). Cells on the grid of :meth:`crankehd.ehd.Bearing.cell_z`.
-    ``depth`` >= 0, 0 < ``length`` <= width/2 (m).
+    (the values are declared in the engine TOML). Cells on the grid of :meth:`crankehd.ehd.Bearing.cell_z`
+    (``axial_grading`` as the bearing's). ``depth`` >= 0, 0 < ``length`` <= width/2 (m).
     """
     width = check_range("width", width, 1e-4, 10.0, unit="m")
     depth = check_range("edge relief depth", depth, 0.0, 1e-3, unit="m")
     if depth == 0.0:
         return np.zeros(int(n_axial))
     length = check_range("edge relief length", length, 0.0, 0.5 * width, unit="m", low_inclusive=False)
-    z = -0.5 * width + (np.arange(int(n_axial)) + 0.5) * (width / int(n_axial))
+    z = axial_cell_centres(width, n_axial, axial_grading)
     run = np.clip((np.abs(z) - (0.5 * width - length)) / length, 0.0, None)
     return depth * run**2
 
 
-def engine_bore_compliance(engine, grid, *, rank=None, block_options=None) -> dict:
+def engine_bore_compliance(engine, grid, *, rank=None, block_options=None, axial_grading=1.0) -> dict:
     """The block FE's bore compliance of every main bearing on a film grid (name "MB1".. -> BoreCompliance).
 
     :func:`crankehd.fem.bore_compliance.block_bore_compliance`: the bore operators of the engine's ``[block]``
@@ -62,10 +62,14 @@ def engine_bore_compliance(engine, grid, *, rank=None, block_options=None) -> di
     block_options : dict or None
         Keywords of ``block_bore_operators`` (``mesh_size``, ``bore_mesh_size`` m, ``n_harmonics``,
         ``legendre_degree``, ``cache``); None: its defaults.
+    axial_grading : float
+        The films' axial grading (``Bearing.axial_grading``): the compliance is put on the same cells.
     """
     from ..fem.bore_compliance import block_bore_compliance
 
-    bores = block_bore_compliance(engine, tuple(grid), rank, **(block_options or {}))
+    n_axial = int(grid[1])
+    weights = None if axial_grading == 1.0 else graded_axial_widths(1.0, n_axial, axial_grading) * n_axial
+    bores = block_bore_compliance(engine, tuple(grid), rank, axial_weights=weights, **(block_options or {}))
     widths = engine.main_bearings.widths
     if len(bores) != len(widths):
         raise InputError(f"[block] has {len(bores)} main-bearing bores, [main_bearings] {len(widths)} widths: the "
@@ -80,7 +84,7 @@ def engine_bore_compliance(engine, grid, *, rank=None, block_options=None) -> di
 
 
 def engine_bearings(engine, *, viscosity=None, radial_clearance=None, grid=None, edge_relief_depth=None,
-                    bore_compliance="winkler", bore_rank=None, block_options=None):
+                    bore_compliance="winkler", bore_rank=None, block_options=None, axial_grading=1.0):
     """The main bearings (list of :class:`crankehd.ehd.Bearing`, MB1..MBn) and the :class:`Lubricant` of an engine.
 
     From ``[main_bearings]``: diameter, each bearing's width, radial clearance, the partial groove in the shell
@@ -109,6 +113,8 @@ def engine_bearings(engine, *, viscosity=None, radial_clearance=None, grid=None,
         Overrides the radial clearance of every main bearing (m), [1e-6, 1e-3] (the DoE factor C).
     grid : (int, int), optional
         (circumferential, axial) cells of every bearing; default the solver's default grid.
+    axial_grading : float
+        Middle-to-edge ratio of the axial cell widths, [1, 50] (``Bearing.axial_grading``; 1: uniform).
     edge_relief_depth : float, optional
         Overrides the shells' edge relief depth (m), [0, c/2] (0: cylindrical bores), for sensitivity studies;
         its run-out length is the TOML's, or a quarter of the narrowest width when the TOML has none.
@@ -149,22 +155,25 @@ def engine_bearings(engine, *, viscosity=None, radial_clearance=None, grid=None,
                   housing_compliance=0.0 if computed else mb.housing_compliance)
     if grid is not None:
         common["grid"] = tuple(grid)
+    common["axial_grading"] = check_range("axial_grading", axial_grading, 1.0, 50.0)
     depth = (0.0 if computed else mb.edge_relief_depth) if edge_relief_depth is None else check_range(
         "edge_relief_depth", edge_relief_depth, 0.0, 0.5 * c, unit="m")
     length = mb.edge_relief_length if mb.edge_relief_length > 0.0 else 0.25 * min(mb.widths)
     n_circ, n_axial = common.get("grid", DEFAULT_GRID)
-    bores = (engine_bore_compliance(engine, (n_circ, n_axial), rank=bore_rank, block_options=block_options)
-             if computed else {})
+    bores = (engine_bore_compliance(engine, (n_circ, n_axial), rank=bore_rank, block_options=block_options,
+                                    axial_grading=common["axial_grading"]) if computed else {})
     bearings = []
     for i, w in enumerate(mb.widths):
         profile = None
         if depth > 0.0:  # the same relief at every angle: the shell's edge is relieved all round
-            profile = np.repeat(edge_relief_profile(w, n_axial, depth, length)[None, :], n_circ, axis=0)
+            profile = np.repeat(edge_relief_profile(w, n_axial, depth, length, common["axial_grading"])[None, :],
+                                n_circ, axis=0)
         bore = bores.get(f"MB{i + 1}")
         compliance = None
         if bore is not None:   # the patterns' product structure makes the film's products by the modes cheap
-            compliance = (ModalCompliance(bore.vectors, bore.values) if bore.factors is None
-                          else ModalCompliance.separable(*bore.factors, bore.values))
+            compliance = (ModalCompliance(bore.vectors, bore.values, bore.weights) if bore.factors is None
+                          else ModalCompliance.separable(*bore.factors, bore.values,
+                                                         axial_weights=bore.axial_weights))
         bearings.append(Bearing(width=w, bore_profile=profile, compliance=compliance, **common))
     return bearings, engine_lubricant(engine, viscosity=viscosity)
 

@@ -64,6 +64,8 @@ class BoreCompliance:
     load-pattern basis it came from. ``factors``: (circumferential (n_circ, m_c), axial (n_axial, m_a), rotation
     (m_c m_a, k)), orthonormal columns with ``vectors = kron(circumferential, axial) @ rotation`` (the patterns'
     product structure on the tensor grid; ``crankehd.ehd.ModalCompliance.separable`` takes them).
+    ``axial_weights``: the axial cells' widths over their mean on a graded grid (None: uniform); then
+    ``u = vectors @ (values * (vectors.T @ (weights * p)))`` and the columns are orthonormal in that weighting.
     """
     name: str
     vectors: np.ndarray
@@ -74,14 +76,23 @@ class BoreCompliance:
     truncation_error: float
     n_patterns: int
     factors: tuple | None = None
+    axial_weights: np.ndarray | None = None
+
+    @property
+    def weights(self) -> np.ndarray | None:
+        """The cells' areas over their mean (n,), None on a uniform grid."""
+        return None if self.axial_weights is None else np.tile(self.axial_weights, self.grid[0])
 
     def apply(self, p: np.ndarray) -> np.ndarray:
         """Radial displacement (m) of the cells for cell pressures ``p`` (Pa), flattened axial-fastest."""
-        return self.vectors @ (self.values * (self.vectors.T @ np.asarray(p, float)))
+        p = np.asarray(p, float)
+        w = self.weights
+        return self.vectors @ (self.values * (self.vectors.T @ (p if w is None else w * p)))
 
     def dense(self) -> np.ndarray:
         """The (n, n) compliance matrix (m/Pa)."""
-        return (self.vectors * self.values) @ self.vectors.T
+        w = self.weights
+        return (self.vectors * self.values) @ (self.vectors if w is None else w[:, None] * self.vectors).T
 
 
 @dataclass(frozen=True)
@@ -288,22 +299,39 @@ def held_energy_matrix(statics: HeldStatics, n_dofs: int, bore_rows: np.ndarray,
     return B_rows.T @ Y_rows - CY.T @ (statics.S_inv @ CY)
 
 
-def cell_centres(grid: tuple, width: float) -> tuple[np.ndarray, np.ndarray]:
-    """(theta rad, zeta = 2 z / L) of the cell centres, flattened axial-fastest."""
+def cell_centres(grid: tuple, width: float, axial_weights=None) -> tuple[np.ndarray, np.ndarray]:
+    """(theta rad, zeta = 2 z / L) of the cell centres, flattened axial-fastest; ``axial_weights`` (n_axial,):
+    the axial cells' widths over their mean (None: uniform), each centre midway between its cell's faces."""
     n_circ, n_axial = (int(v) for v in grid)
     theta = (np.arange(n_circ) + 0.5) * 2.0 * math.pi / n_circ
-    z = -width / 2.0 + (np.arange(n_axial) + 0.5) * width / n_axial
+    if axial_weights is None:
+        z = -width / 2.0 + (np.arange(n_axial) + 0.5) * width / n_axial
+    else:
+        w = np.asarray(axial_weights, float) * (width / n_axial)
+        z = -width / 2.0 + np.cumsum(w) - 0.5 * w
     return np.repeat(theta, n_axial), np.tile(2.0 * z / width, n_circ)
 
 
-def check_loads(grid: tuple, width: float, radius: float, force: float = 60e3) -> dict:
+def _axial_weights(axial_weights, n_axial: int):
+    """The axial cells' widths over their mean as a checked array (n_axial,), or None for a uniform grid."""
+    if axial_weights is None:
+        return None
+    w = np.asarray(axial_weights, float)
+    if w.shape != (n_axial,) or not np.all(np.isfinite(w)) or w.min() <= 0.0 or abs(w.mean() - 1.0) > 1e-9:
+        raise InputError(f"axial_weights has shape {w.shape}, mean {float(np.mean(w)) if w.size else 0.0:.12g}; "
+                         f"allowed ({n_axial},) positive values of mean 1 (the axial cells' widths over their mean)")
+    return w
+
+
+def check_loads(grid: tuple, width: float, radius: float, force: float = 60e3, axial_weights=None) -> dict:
     """Cell pressures (Pa) of the two check loads of a bore, flattened axial-fastest.
 
     ``cosine``: ``p0 cos(1.5 phi)`` over the lower 120 deg (``phi`` from -y), uniform axially, with resultant
     ``force`` (N): ``p0 = force / (1.2 R L)``. ``edge``: a peak at the rear axial edge under -y, Gaussian of
-    two cells' width (circumferential) and one cell (axial), peak ``p0``.
+    two cells' width (circumferential) and one uniform cell (axial), peak ``p0``; ``axial_weights`` as for
+    :func:`cell_centres`.
     """
-    theta, zeta = cell_centres(grid, width)
+    theta, zeta = cell_centres(grid, width, axial_weights)
     n_circ, n_axial = grid
     phi = np.angle(np.exp(1j * (theta - 1.5 * math.pi)))
     p0 = force / (1.2 * radius * width)
@@ -321,33 +349,47 @@ def smallest_grid(n_harmonics: int = DEFAULT_N_HARMONICS,
     return 2 * n_harmonics + 2, legendre_degree + 1
 
 
-def on_grid(op: BoreOperator, grid: tuple, rank: int | None = None, check_force: float = 60e3) -> BoreCompliance:
-    """The modal compliance of a bore operator on a film grid, truncated to ``rank`` (default: all > 0)."""
+def on_grid(op: BoreOperator, grid: tuple, rank: int | None = None, check_force: float = 60e3,
+            axial_weights=None) -> BoreCompliance:
+    """The modal compliance of a bore operator on a film grid, truncated to ``rank`` (default: all > 0).
+
+    ``axial_weights`` (n_axial,): the axial cells' widths over their mean (None: a uniform grid). On a graded grid
+    a cell's pressure loads the patterns in proportion to its area: the pattern loads are the area-weighted sums
+    ``Phi^T W p`` (a midpoint quadrature of the patterns' work), so the operator is ``C = Phi H Phi^T W`` with Phi
+    the patterns at the centres, and its modes are W-orthonormal (``vectors.T @ (weights * vectors) = I``)."""
     n_circ, n_axial = (int(v) for v in grid)
     need = smallest_grid(op.n_harmonics, op.legendre_degree)
     if n_circ < need[0] or n_axial < need[1]:
         raise InputError(f"grid {grid} is too coarse for {op.n_harmonics} harmonics and Legendre degree "
                          f"{op.legendre_degree}: needs n_circ >= {need[0]}, n_axial >= {need[1]}")
-    theta, zeta = cell_centres(grid, op.width)
-    # on the tensor grid the patterns are products, F = kron(F_circ, F_axial): so are the QR's factors
+    wa = _axial_weights(axial_weights, n_axial)
+    theta, zeta = cell_centres(grid, op.width, wa)
+    # on the tensor grid the patterns are products, F = kron(F_circ, F_axial): so are the QR's factors (of
+    # W^(1/2) F on a graded grid; the axial factor is then W^(-1/2) Q, W-orthonormal)
     circ, circ_r = np.linalg.qr(circumferential_values(theta[::n_axial], op.n_harmonics) / math.sqrt(n_circ))
-    axial, axial_r = np.linalg.qr(axial_values(zeta[:n_axial], op.legendre_degree) / math.sqrt(n_axial))
+    root = np.ones(n_axial) if wa is None else np.sqrt(wa)
+    axial, axial_r = np.linalg.qr(root[:, None] * axial_values(zeta[:n_axial], op.legendre_degree)
+                                  / math.sqrt(n_axial))
+    if wa is not None:
+        axial = axial / root[:, None]
     R = np.kron(circ_r, axial_r)
     vals, V = np.linalg.eigh(R @ (0.5 * (op.H + op.H.T)) @ R.T)
     order = np.argsort(vals)[::-1]
     vals, V = np.clip(vals[order], 0.0, None), V[:, order]
     full = np.kron(circ, axial) @ V
     k = int(np.count_nonzero(vals > 1e-12 * vals[0])) if rank is None else int(check_range("rank", rank, 1, vals.size))
-    loads = check_loads((n_circ, n_axial), op.width, op.diameter / 2.0, check_force)
+    loads = check_loads((n_circ, n_axial), op.width, op.diameter / 2.0, check_force, wa)
+    weights = None if wa is None else np.tile(wa, n_circ)
     err = 0.0
     for p in loads.values():
-        c = full.T @ p
+        c = full.T @ (p if weights is None else weights * p)
         u_all = full @ (vals * c)
         u_k = full[:, :k] @ (vals[:k] * c[:k])
         err = max(err, float(np.linalg.norm(u_k - u_all) / np.linalg.norm(u_all)))
     return BoreCompliance(name=op.name, vectors=np.ascontiguousarray(full[:, :k]), values=vals[:k].copy(),
                           grid=(n_circ, n_axial), width=op.width, diameter=op.diameter, truncation_error=err,
-                          n_patterns=vals.size, factors=(circ, axial, np.ascontiguousarray(V[:, :k])))
+                          n_patterns=vals.size, factors=(circ, axial, np.ascontiguousarray(V[:, :k])),
+                          axial_weights=wa)
 
 
 # ------------------------------------------------------------------------------------------ the engine's block
@@ -442,12 +484,14 @@ def block_bore_operators(engine, mesh_size: float | None = None, bore_mesh_size:
     return ops
 
 
-def block_bore_compliance(engine, grid: tuple, rank: int | None = DEFAULT_RANK, **options) -> dict:
+def block_bore_compliance(engine, grid: tuple, rank: int | None = DEFAULT_RANK, axial_weights=None,
+                          **options) -> dict:
     """Modal bore compliance of every main bearing on the film grid (name -> :class:`BoreCompliance`).
 
-    ``grid``: (n_circ, n_axial) of the films; ``rank``: modal vectors kept (None: all); ``options`` go to
+    ``grid``: (n_circ, n_axial) of the films; ``rank``: modal vectors kept (None: all); ``axial_weights``: the
+    axial cells' widths over their mean (None: uniform; :func:`on_grid`); ``options`` go to
     :func:`block_bore_operators` (mesh sizes, basis, cache).
     """
     ops = block_bore_operators(engine, **options)
     with one_blas_thread():  # measured on the loaded 2-core machine: 13.5 s with OpenBLAS's threads, 0.5 s without
-        return {name: on_grid(op, grid, rank) for name, op in ops.items()}
+        return {name: on_grid(op, grid, rank, axial_weights=axial_weights) for name, op in ops.items()}

@@ -52,6 +52,8 @@ class CycleSettings:
 
     crankshaft: str = "flexible"       # "flexible" (the CMS crankshaft of crankehd.fem) or "rigid" (TOML throw data)
     grid: tuple = (90, 24)             # film cells (circumferential [4, 2000], axial [1, 2000]) of every bearing
+    axial_grading: float = 1.0         # EHD: middle-to-edge ratio of the axial cell widths, [1, 50] (1: uniform;
+                                       # crankehd.ehd.Bearing.axial_grading)
     step_deg: float = 0.5              # crank-angle step (deg), [1e-3, 5]; halved where films are thin (Integrator)
     max_cycles: int = 4                # at most this many cycles, [1, 50]
     tolerance: float = 0.01            # periodic state: cycle-to-cycle load change below this, (0, 1)
@@ -95,6 +97,7 @@ class CycleSettings:
         for name, g in zip(("grid[0]", "grid[1]"), grid):
             check_range(name, g, 4 if name == "grid[0]" else 1, 2000)
         keep("grid", grid)
+        keep("axial_grading", check_range("axial_grading", self.axial_grading, 1.0, 50.0))
         check_range("step_deg", self.step_deg, 1e-3, 5.0, unit="deg")
         keep("max_cycles", int(check_range("max_cycles", self.max_cycles, 1, 50)))
         keep("tolerance", check_range("tolerance", self.tolerance, 0.0, 1.0, low_inclusive=False))
@@ -156,7 +159,8 @@ def ehd_law(engine, settings):
 
     brgs, oil = engine_bearings(engine, grid=settings.grid, viscosity=settings.viscosity,
                                 radial_clearance=settings.radial_clearance, bore_compliance=settings.bore_compliance,
-                                bore_rank=settings.bore_modes, block_options=settings.block_options)
+                                bore_rank=settings.bore_modes, block_options=settings.block_options,
+                                axial_grading=settings.axial_grading)
     # no finite-difference friction row: with the oil's limiting shear stress the cycle runs through without it,
     # and faster (benchmarks/RESULTS.md)
     thermal = thermal_model(engine, settings.thermal).cycle_start(oil)
@@ -175,7 +179,7 @@ def bore_compliance_meta(engine, settings, has_films) -> dict:
     if settings.bore_compliance == "computed":
         from ..engine import engine_bore_compliance
         bores = engine_bore_compliance(engine, settings.grid, rank=settings.bore_modes,
-                                       block_options=settings.block_options)
+                                       block_options=settings.block_options, axial_grading=settings.axial_grading)
         meta["bore_compliance_modes"] = {k: int(b.values.size) for k, b in bores.items()}
         meta["bore_compliance_truncation_error"] = {k: float(b.truncation_error) for k, b in bores.items()}
     return meta
@@ -388,6 +392,7 @@ def run_cycles(engine, speed_rpm, curve, *, law="ehd", settings=None, out_dir=No
     meta = {"model": str(model_path or engine.source_path), "speed_rpm": float(speed_rpm),
             "pressure": pressure_label or curve.label, "mode": "full", "crankshaft": crankshaft,
             "bearing_law": law_name, "grid": list(grid) if law.has_films else None,
+            "axial_grading": settings.axial_grading if law.has_films else None,
             # None for a rigid crank: 0 would read as --modes 0, which means the full basis
             "modes": model.flexible[0].n_modes if model.flexible is not None else None,
             "step_deg": step_deg, "run_in_deg": run_in_deg, "warmup_cycles": settings.warmups,

@@ -66,7 +66,7 @@ def adjoint_row(w, Jhr, indptr, indices, fixed, F, theta, dhr_dq, area, r0, dire
             r = indices[e]
             if not fixed[r]:
                 v += Jhr[e] * w[r]
-        rate = 0.0 if fixed[c] else area * F[F_RHO, c] * theta[c] * F[F_PHI, c]
+        rate = 0.0 if fixed[c] else area[c] * F[F_RHO, c] * theta[c] * F[F_PHI, c]
         wa = -v / r0 + direct_hr[c]
         ra = -rate * w[c] / r0
         for b in range(4):
@@ -97,7 +97,7 @@ def adjoint_tangent(W, Jhr, indptr, indices, fixed, F, theta, dhr_dq, nvec, area
                 jv = Jhr[e]
                 for a in range(4):
                     v[a] += jv * W[r, a]
-        rate = 0.0 if fixed[c] else area * F[F_RHO, c] * theta[c] * F[F_PHI, c]
+        rate = 0.0 if fixed[c] else area[c] * F[F_RHO, c] * theta[c] * F[F_PHI, c]
         direct = F[D_HR + 4, c]
         for a in range(4):
             wa = -v[a] / r0
@@ -119,9 +119,6 @@ def gap_adjoint_tangent(W, p, theta, F, nb, nz, ds, dz, um, inv_dt, rt_old, p_am
     ``Jhr^T Wz`` and ``(Wz[k] - Wz[q]) df/dh_q`` to row q. Saves assembling (and zeroing) Jhr and reading it
     back. V (n, 12) is work space (overwritten)."""
     n = W.shape[0]
-    area = ds * dz
-    cfc = dz / ds
-    cfa = ds / dz
     inv_r0 = 1.0 / r0
     for rr_ in range(n):
         r = _U(rr_)
@@ -135,6 +132,9 @@ def gap_adjoint_tangent(W, p, theta, F, nb, nz, ds, dz, um, inv_dt, rt_old, p_am
         j = kk_ % nz
         if j == 0:
             c0 = c1 = c2 = c3 = 0.0
+        dzj = dz[j]
+        area = ds * dzj
+        cfc = dzj / ds
         wk = not fixed[k]
         w0 = W[k, 0] if wk else 0.0
         w1 = W[k, 1] if wk else 0.0
@@ -155,13 +155,13 @@ def gap_adjoint_tangent(W, p, theta, F, nb, nz, ds, dz, um, inv_dt, rt_old, p_am
             sf = 0.0
             up = k if um >= 0.0 else q
         rt = F[F_RHO, up] * theta[up]
-        dfP += um * dz * 0.5 * F[D_HR, k] * rt
-        dfQ += um * dz * 0.5 * F[D_HR, q] * rt
-        drt = um * dz * hf * F[D_HR + 2, up] * theta[up]
+        dfP += um * dzj * 0.5 * F[D_HR, k] * rt
+        dfQ += um * dzj * 0.5 * F[D_HR, q] * rt
+        drt = um * dzj * hf * F[D_HR + 2, up] * theta[up]
         if ud != 0.0:
-            dfP += ud * dz * 0.5 * F[F_SF_DHR, k] * rt
-            dfQ += ud * dz * 0.5 * F[F_SF_DHR, q] * rt
-            drt += ud * dz * sf * F[D_HR + 2, up] * theta[up]
+            dfP += ud * dzj * 0.5 * F[F_SF_DHR, k] * rt
+            dfQ += ud * dzj * 0.5 * F[F_SF_DHR, q] * rt
+            drt += ud * dzj * sf * F[D_HR + 2, up] * theta[up]
         if up == k:
             dfP += drt
         else:
@@ -183,6 +183,7 @@ def gap_adjoint_tangent(W, p, theta, F, nb, nz, ds, dz, um, inv_dt, rt_old, p_am
             # ---- north face (k -> k+1) ----
             if j < nz - 1:
                 q = k + _U(1)
+                cfa = 2.0 * ds / (dzj + dz[j + 1])
                 wq = not fixed[q]
                 dpq = p[q] - p[k]
                 dfP = -0.5 * dgP * dpq * cfa
@@ -199,7 +200,7 @@ def gap_adjoint_tangent(W, p, theta, F, nb, nz, ds, dz, um, inv_dt, rt_old, p_am
             # ---- edges at ambient pressure (half-cell distance) ----
             if j == 0 or j == nz - 1:
                 nfaces = 2.0 if nz == 1 else 1.0
-                dkk += nfaces * dgP * (p[k] - p_amb) * 2.0 * cfa
+                dkk += nfaces * dgP * (p[k] - p_amb) * (2.0 * ds / dzj)
         th = theta[k]
         rtk = F[F_RHO, k] * th
         dkk += area * (F[D_HR + 2, k] * th * F[F_HD, k] + rtk * F[D_HR + 3, k]

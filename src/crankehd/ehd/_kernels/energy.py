@@ -44,12 +44,12 @@ def face_mass_flows(p, theta, F, nb, nz, ds, dz, um, ud, p_amb, sealed, east, no
     exactly the arithmetic of :func:`.reynolds.residual` (Poiseuille face conductance, upwind rho theta of the
     Couette and shear flows)."""
     n = p.shape[0]
-    cfc = dz / ds
-    cfa = ds / dz
     nfaces = 2.0 if nz == 1 else 1.0
     for i in range(n // nz):
         for j in range(nz):
             k = _U(i * nz + j)
+            dzj = dz[j]
+            cfc = dzj / ds
             gP = F[F_G, k]
             pk = p[k]
             q = _U(nb[k, 2])
@@ -59,18 +59,18 @@ def face_mass_flows(p, theta, F, nb, nz, ds, dz, um, ud, p_amb, sealed, east, no
                 sf = 0.5 * (F[F_SF, k] + F[F_SF, q])
                 up = k if 0.5 * um * hsum + ud * sf >= 0.0 else q
                 rt = F[F_RHO, up] * theta[up]
-                flux += um * dz * 0.5 * hsum * rt + ud * dz * sf * rt
+                flux += um * dzj * 0.5 * hsum * rt + ud * dzj * sf * rt
             else:
                 up = k if um >= 0.0 else q
-                flux += um * dz * 0.5 * hsum * (F[F_RHO, up] * theta[up])
+                flux += um * dzj * 0.5 * hsum * (F[F_RHO, up] * theta[up])
             east[k] = flux
             north[k] = 0.0
             edge[k] = 0.0
             if not sealed:
                 if j < nz - 1:
-                    north[k] = -0.5 * (gP + F[F_G, k + 1]) * (p[k + 1] - pk) * cfa
+                    north[k] = -0.5 * (gP + F[F_G, k + 1]) * (p[k + 1] - pk) * (2.0 * ds / (dzj + dz[j + 1]))
                 if j == 0 or j == nz - 1:
-                    edge[k] = nfaces * gP * (pk - p_amb) * 2.0 * cfa
+                    edge[k] = nfaces * gP * (pk - p_amb) * (2.0 * ds / dzj)
     return 0
 
 
@@ -85,7 +85,6 @@ def dissipation(p, theta, F, nb, nz, nt, ds, dz, uj, us, sigma, mu_b, sfw, tau_l
     only with ``contact_to_oil``: adiabatic walls).
     Returns (friction power with the asperity friction, pressure work, asperity friction power) (W)."""
     n = p.shape[0]
-    area = ds * dz
     du = uj - us
     fric = 0.0
     work = 0.0
@@ -93,6 +92,7 @@ def dissipation(p, theta, F, nb, nz, nt, ds, dz, uj, us, sigma, mu_b, sfw, tau_l
     for i in range(nt):
         for j in range(nz):
             k = i * nz + j
+            area = ds * dz[j]
             kw = ((i - 1 + nt) % nt) * nz + j
             ke = ((i + 1) % nt) * nz + j
             pk = p[k]
@@ -148,7 +148,7 @@ def wall_coefficients(theta, F, area, k_oil, t_j, t_h, resistance, adiabatic, W)
             for c in range(N_WALL):
                 W[k, c] = 0.0
             continue
-        aw = area * max(theta[k], 1e-6)
+        aw = area[k] * max(theta[k], 1e-6)
         K = k_oil / F[F_HT, k]
         alpha = 2.0 * K / (1.0 + 4.0 * K * resistance)
         W[k, W_AS] = aw * 3.0 * alpha
@@ -222,10 +222,11 @@ def assemble_energy(nb, pos, nz, fixed, east, north, edge, D, W, cp, lam, t_s, e
 
 
 @njit(cache=True)
-def heat_accounts(T, theta, F, nb, fixed, east, north, edge, D, W, cp, t_s, t_h, resistance, out):
+def heat_accounts(T, theta, F, nb, fixed, east, north, edge, D, W, cp, t_s, t_h, resistance, area, out):
     """The heat balance of the solved field T into ``out`` (W, K): 0 heat to the side flow, 1 to the supply
     (feed mixing zones), 2 to the shell, 3 to the journal, 4 journal conductance (W/K), 5 max T, 6 mass-mean T,
-    7 outflow (mixed-cup) T, NaN without outflow, 8 area-mean bore temperature of the film cells."""
+    7 outflow (mixed-cup) T, NaN without outflow, 8 area-mean bore temperature of the film cells; ``area`` (m^2)
+    per cell."""
     n = T.shape[0]
     for c in range(9):
         out[c] = 0.0
@@ -234,12 +235,12 @@ def heat_accounts(T, theta, F, nb, fixed, east, north, edge, D, W, cp, t_s, t_h,
     mass_t = 0.0
     out_m = 0.0
     out_mt = 0.0
-    n_bore = 0
+    a_bore = 0.0
     for kk in range(n):
         k = _U(kk)
         tk = T[k]
         t_max = max(t_max, tk)
-        w = F[F_RHO, k] * theta[k] * F[F_HT, k]
+        w = area[k] * F[F_RHO, k] * theta[k] * F[F_HT, k]
         mass += w
         mass_t += w * tk
         e = edge[k]
@@ -274,12 +275,12 @@ def heat_accounts(T, theta, F, nb, fixed, east, north, edge, D, W, cp, t_s, t_h,
         out[3] += W[k, W_AJ] * tk - W[k, W_BJ]
         out[4] += W[k, W_GJ]
         if not fixed[k]:
-            out[8] += t_h + resistance * qs / W[k, W_AW] if W[k, W_AW] > 0.0 else t_h
-            n_bore += 1
+            out[8] += area[k] * (t_h + resistance * qs / W[k, W_AW] if W[k, W_AW] > 0.0 else t_h)
+            a_bore += area[k]
     out[5] = t_max
     out[6] = mass_t / mass if mass > 0.0 else t_s
     out[7] = out_mt / out_m if out_m > 0.0 else math.nan
-    out[8] = out[8] / n_bore if n_bore > 0 else t_h
+    out[8] = out[8] / a_bore if a_bore > 0.0 else t_h
     return 0
 
 
@@ -296,7 +297,7 @@ def previous_heat_capacity(theta, F, fixed, rt_old, inv_dt, area, cp, store):
             store[k] = 0.0
             continue
         rt = F[F_RHO, k] * theta[k]
-        m_old = area * (F[F_HT, k] * rt_old[k] - rt * F[F_HD, k] / inv_dt)
+        m_old = area[k] * (F[F_HT, k] * rt_old[k] - rt * F[F_HD, k] / inv_dt)
         store[k] = cp * max(m_old, 0.0) * inv_dt
-        total += cp * area * rt * F[F_HT, k]
+        total += cp * area[k] * rt * F[F_HT, k]
     return total

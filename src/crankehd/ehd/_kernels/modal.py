@@ -61,7 +61,7 @@ def modal_partials(W, Jhr, indptr, indices, fixed, F, theta, dhr_dq, nvec, V, gh
                 for ii in range(m):
                     i = _U(ii)
                     gap[i] += jv * W[r, i]
-        rate = 0.0 if fixed[c] else area * F[F_RHO, c] * theta[c] * F[F_PHI, c]
+        rate = 0.0 if fixed[c] else area[c] * F[F_RHO, c] * theta[c] * F[F_PHI, c]
         dpb = F[D_HR + 4, c]
         for ii in range(m):
             i = _U(ii)

@@ -103,7 +103,6 @@ def post_process(p, theta, F, nz, nt, ds, dz, radius, angle, zc, uj, us, sigma, 
     """
     n = p.shape[0]
     out = np.zeros(19)
-    area = ds * dz
     du = uj - us
     hmin = 1e300
     imin = 0
@@ -118,6 +117,7 @@ def post_process(p, theta, F, nz, nt, ds, dz, radius, angle, zc, uj, us, sigma, 
         for j in range(nz):
             k = i * nz + j
             z = zc[j]
+            area = ds * dz[j]
             sa = sin_a[i]
             ca = cos_a[i]
             pk = p[k]
@@ -159,12 +159,12 @@ def post_process(p, theta, F, nz, nt, ds, dz, radius, angle, zc, uj, us, sigma, 
     out[11] = pmax
     out[12] = pbmax
     out[18] = zc[imin % nz]
-    edge_extremes(hr, nz, nt, dz, sigma, k_gt, e_star, winkler, p_edge, out)
+    edge_extremes(hr, nz, nt, dz, zc, sigma, k_gt, e_star, winkler, p_edge, out)
     return out
 
 
 @njit(cache=True)
-def edge_extremes(hr, nz, nt, dz, sigma, k_gt, e_star, winkler, p_edge, out):
+def edge_extremes(hr, nz, nt, dz, zc, sigma, k_gt, e_star, winkler, p_edge, out):
     """The film at the two axial edges z = -L/2, +L/2 into the extremes of :func:`post_process`'s ``out`` (min h,
     its index and z; max p_b).
 
@@ -174,22 +174,39 @@ def edge_extremes(hr, nz, nt, dz, sigma, k_gt, e_star, winkler, p_edge, out):
     three cells next to the edge (linearly from two when there are only two; exact for a tilted rigid journal and
     for a parabolic edge relief reaching over the three cells) and p_b Greenwood-Tripp's (when ``sigma``, ``k_gt``
     and ``e_star`` are > 0). Why: a tilted journal's thinnest film is at an edge; the cell centre half a cell
-    inside reads it tilt dz / 2 too thick (24 axial cells of a 35 mm bearing at 1.2 mrad: 0.9 um). Fewer than two
+    inside reads it tilt dz / 2 too thick (24 uniform axial cells of a 35 mm bearing at 1.2 mrad: 0.9 um). Fewer than two
     axial cells: nothing."""
     if nz < 2:
         return
-    half = 0.5 * nz * dz
+    half = 0.0
+    for j in range(nz):
+        half += 0.5 * dz[j]
     contact = sigma > 0.0 and k_gt > 0.0 and e_star > 0.0
     h_free = F52_TABLE_END * sigma
+    # Lagrange weights of the extrapolation to the edge from the centres next to it (distances x1 < x2 < x3 from
+    # the edge; on a uniform grid 0.5, 1.5, 2.5 cells: 15/8, -10/8, 3/8)
+    wlo = np.zeros(3)
+    whi = np.zeros(3)
+    m = 3 if nz >= 3 else 2
+    for side in range(2):
+        w = wlo if side == 0 else whi
+        for a in range(m):
+            xa = half + zc[a] if side == 0 else half - zc[nz - 1 - a]
+            wa = 1.0
+            for b in range(m):
+                if b != a:
+                    xb = half + zc[b] if side == 0 else half - zc[nz - 1 - b]
+                    wa *= xb / (xb - xa)
+            w[a] = wa
     for i in range(nt):
         for side in range(2):
+            w = wlo if side == 0 else whi
             j0 = 0 if side == 0 else nz - 1
             j1 = 1 if side == 0 else nz - 2
-            if nz >= 3:   # quadratic through the three cells next to the edge (0.5, 1.5, 2.5 cells from it)
+            hr_e = w[0] * hr[i * nz + j0] + w[1] * hr[i * nz + j1]
+            if m == 3:   # quadratic through the three cells next to the edge
                 j2 = 2 if side == 0 else nz - 3
-                hr_e = (15.0 * hr[i * nz + j0] - 10.0 * hr[i * nz + j1] + 3.0 * hr[i * nz + j2]) / 8.0
-            else:
-                hr_e = 1.5 * hr[i * nz + j0] - 0.5 * hr[i * nz + j1]
+                hr_e += w[2] * hr[i * nz + j2]
             h = compliant_gap(hr_e, p_edge, winkler, contact, sigma, k_gt, e_star, h_free)
             pb = asperity_pressure(h, sigma, k_gt, e_star)[0] if contact else 0.0
             if h < out[9]:
@@ -232,9 +249,7 @@ def friction_derivatives(p, theta, F, nz, nt, ds, dz, radius, uj, us, sigma, mu_
     discretisation and branches as post_process (the clamps ``max(h/sigma, 1e-3)`` and ``max(h, 1e-3 sigma)``
     have zero slope below them)."""
     n = p.shape[0]
-    area = ds * dz
     du = uj - us
-    c0 = radius * area
     dw = 0.0
     sgn = 1.0 if du > 0.0 else (-1.0 if du < 0.0 else 0.0)
     for k in range(n):
@@ -244,6 +259,7 @@ def friction_derivatives(p, theta, F, nz, nt, ds, dz, radius, uj, us, sigma, mu_
     for i in range(nt):
         for j in range(nz):
             k = i * nz + j
+            c0 = radius * ds * dz[j]
             kw = ((i - 1 + nt) % nt) * nz + j
             ke = ((i + 1) % nt) * nz + j
             pk = p[k]

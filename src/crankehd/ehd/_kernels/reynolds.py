@@ -61,14 +61,14 @@ def assemble(p, theta, F, dbase, mode_p, nb, pos, nz, ds, dz, um, inv_dt, rt_old
     for k in range(J.shape[0]):
         J[k] = 0.0
         Jt[k] = 0.0
-    area = ds * dz
-    cfc = dz / ds
-    cfa = ds / dz
     edge = 0.0
     dsf = F_SF_DP if dbase == D_P else F_SF_DHR
     for k in range(n):
         j = k % nz
         uk = _U(k)
+        dzj = dz[j]
+        area = ds * dzj
+        cfc = dzj / ds
         gP = F[F_G, uk]
         dgP = F[dbase + 1, uk]
         # ---- east face (k -> q) ----
@@ -91,17 +91,17 @@ def assemble(p, theta, F, dbase, mode_p, nb, pos, nz, ds, dz, um, inv_dt, rt_old
             sf = 0.0
             up = uk if um >= 0.0 else q
         rt = F[F_RHO, up] * theta[up]
-        flux += um * dz * hf * rt
-        dfP += um * dz * 0.5 * F[dbase, uk] * rt
-        dfQ += um * dz * 0.5 * F[dbase, q] * rt
-        drt = um * dz * hf * F[dbase + 2, up] * theta[up]
-        dth = um * dz * hf * F[F_RHO, up]
+        flux += um * dzj * hf * rt
+        dfP += um * dzj * 0.5 * F[dbase, uk] * rt
+        dfQ += um * dzj * 0.5 * F[dbase, q] * rt
+        drt = um * dzj * hf * F[dbase + 2, up] * theta[up]
+        dth = um * dzj * hf * F[F_RHO, up]
         if ud != 0.0:
-            flux += ud * dz * sf * rt
-            dfP += ud * dz * 0.5 * F[dsf, uk] * rt
-            dfQ += ud * dz * 0.5 * F[dsf, q] * rt
-            drt += ud * dz * sf * F[dbase + 2, up] * theta[up]
-            dth += ud * dz * sf * F[F_RHO, up]
+            flux += ud * dzj * sf * rt
+            dfP += ud * dzj * 0.5 * F[dsf, uk] * rt
+            dfQ += ud * dzj * 0.5 * F[dsf, q] * rt
+            drt += ud * dzj * sf * F[dbase + 2, up] * theta[up]
+            dth += ud * dzj * sf * F[F_RHO, up]
         if up == uk:
             dfP += drt
         else:
@@ -123,6 +123,7 @@ def assemble(p, theta, F, dbase, mode_p, nb, pos, nz, ds, dz, um, inv_dt, rt_old
             # ---- north face (k -> k+1) ----
             if j < nz - 1:
                 q = _U(k + 1)
+                cfa = 2.0 * ds / (dzj + dz[j + 1])     # the distance between the two centres
                 gQ = F[F_G, q]
                 dgQ = F[dbase + 1, q]
                 gf = 0.5 * (gP + gQ)
@@ -143,10 +144,11 @@ def assemble(p, theta, F, dbase, mode_p, nb, pos, nz, ds, dz, um, inv_dt, rt_old
             if j == 0 or j == nz - 1:
                 nfaces = 2.0 if nz == 1 else 1.0
                 dpe = p[uk] - p_amb
-                flux = nfaces * gP * dpe * 2.0 * cfa
-                dfl = nfaces * dgP * dpe * 2.0 * cfa
+                cfe = 2.0 * ds / dzj      # half a cell to the edge
+                flux = nfaces * gP * dpe * cfe
+                dfl = nfaces * dgP * dpe * cfe
                 if mode_p:
-                    dfl += nfaces * gP * 2.0 * cfa
+                    dfl += nfaces * gP * cfe
                 R[uk] += flux
                 J[_U(pos[uk, 0])] += dfl
                 edge += flux
@@ -171,14 +173,14 @@ def residual(p, theta, F, nb, nz, ds, dz, um, inv_dt, rt_old, p_amb, sealed, R, 
     n = p.shape[0]
     for k in range(n):
         R[_U(k)] = 0.0
-    area = ds * dz
-    cfc = dz / ds
-    cfa = ds / dz
     edge = 0.0
     nfaces = 2.0 if nz == 1 else 1.0
     for i in range(n // nz):
         for j in range(nz):
             k = _U(i * nz + j)
+            dzj = dz[j]
+            area = ds * dzj
+            cfc = dzj / ds
             gP = F[F_G, k]
             pk = p[k]
             q = _U(nb[k, 2])
@@ -188,20 +190,20 @@ def residual(p, theta, F, nb, nz, ds, dz, um, inv_dt, rt_old, p_amb, sealed, R, 
                 sf = 0.5 * (F[F_SF, k] + F[F_SF, q])
                 up = k if 0.5 * um * hsum + ud * sf >= 0.0 else q
                 rt = F[F_RHO, up] * theta[up]
-                flux += um * dz * 0.5 * hsum * rt + ud * dz * sf * rt
+                flux += um * dzj * 0.5 * hsum * rt + ud * dzj * sf * rt
             else:
                 up = k if um >= 0.0 else q
-                flux += um * dz * 0.5 * hsum * (F[F_RHO, up] * theta[up])
+                flux += um * dzj * 0.5 * hsum * (F[F_RHO, up] * theta[up])
             R[k] += flux
             R[q] -= flux
             if not sealed:
                 if j < nz - 1:
                     q = _U(i * nz + j + 1)
-                    flux = -0.5 * (gP + F[F_G, q]) * (p[q] - pk) * cfa
+                    flux = -0.5 * (gP + F[F_G, q]) * (p[q] - pk) * (2.0 * ds / (dzj + dz[j + 1]))
                     R[k] += flux
                     R[q] -= flux
                 if j == 0 or j == nz - 1:
-                    flux = nfaces * gP * (pk - p_amb) * 2.0 * cfa
+                    flux = nfaces * gP * (pk - p_amb) * (2.0 * ds / dzj)
                     R[k] += flux
                     edge += flux
             rtk = F[F_RHO, k] * theta[k]

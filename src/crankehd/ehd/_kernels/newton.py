@@ -24,8 +24,9 @@ from .reynolds import assemble, residual
 # fast path, a named tuple on a slow one, measured 4.5 against 11.6 us per call of full_step_newton) and unpack
 # them in the order of these fields.
 
-#: the grid and its 5-point CSC pattern (fixed per grid): cells per column nz, cell sizes ds, dz (m), the
-#: boundary faces nb and pattern positions pos of :func:`.nodes.build_pattern`, sealed (no axial flow)
+#: the grid and its 5-point CSC pattern (fixed per grid): cells per column nz, the circumferential cell size ds (m)
+#: and the axial cell widths dz (nz,) (m), the boundary faces nb and pattern positions pos of
+#: :func:`.nodes.build_pattern`, sealed (no axial flow)
 Grid = namedtuple("Grid", ["nb", "pos", "nz", "ds", "dz", "sealed", "indptr", "indices"])
 #: the surfaces and the lubricant (fixed per bearing and lubricant): lining compliance winkler (m/Pa), composite
 #: roughness sigma (m) and its gamma, Greenwood-Tripp K k_gt, composite modulus e_star (Pa), the lubricant's

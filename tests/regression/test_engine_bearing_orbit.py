@@ -38,7 +38,9 @@ def engine_film_solver():
 
     from conftest import ROOT
 
-    bearings, oil = engine_bearings(load_engine(ROOT / "models" / "reference_engine.toml"), grid=(36, 9))
+    # the uniform grid the golden values were made on (the graded grid: tests/validation/test_ehd_graded_grid.py)
+    bearings, oil = engine_bearings(load_engine(ROOT / "models" / "reference_engine.toml"), grid=(36, 9),
+                                    axial_grading=1.0)
     return FilmSolver(bearings[0], oil)
 
 

@@ -39,8 +39,9 @@ def short_run():
 
     engine = load_engine(ROOT / "models" / "reference_engine.toml")
     curve = curve_for(engine, 1600.0)
-    settings = CycleSettings(crankshaft="rigid", grid=(36, 9), step_deg=1.0, max_cycles=1, cycle_deg=200.0,
-                             run_in_deg=30.0, film_processes=0, thermal="off")
+    # uniform axial cells, as the golden values were made (the graded grid: tests/validation/test_ehd_graded_grid.py)
+    settings = CycleSettings(crankshaft="rigid", grid=(36, 9), axial_grading=1.0, step_deg=1.0, max_cycles=1,
+                             cycle_deg=200.0, run_in_deg=30.0, film_processes=0, thermal="off")
     return run_cycles(engine, 1600.0, curve, settings=settings)
 
 

@@ -49,7 +49,7 @@ def test_computed_bearings_take_the_block_compliance_without_the_assumed_housing
     rng = np.random.default_rng(3)
     for i, (b, w) in enumerate(zip(brgs, winkler)):
         bore = bores[f"MB{i + 1}"]
-        theta, zeta = bc.cell_centres(GRID, b.width)
+        theta, zeta = bc.cell_centres(GRID, b.width, bore.axial_weights)
         assert np.allclose(np.repeat(b.cell_angles(), GRID[1]), theta, atol=1e-12)
         assert np.allclose(np.tile(b.cell_z(), GRID[0]), 0.5 * b.width * zeta, atol=1e-12)
         p = rng.uniform(0.0, 1e8, GRID[0] * GRID[1])

@@ -245,7 +245,11 @@ def test_edge_relief_profile_closed_form_and_in_the_film():
     assert h[0] == pytest.approx(c - tilt_gap * z_edge, abs=1e-8)
     prof = relieved[4].profile_array()[0]
     z_cells = np.abs(relieved[4].cell_z())
-    edge_relief = (15 * prof[0] - 10 * prof[1] + 3 * prof[2]) / 8
+    # the quadratic through the three edge cells' (distance x, relief) at the edge x = 0 (Lagrange)
+    x = z_edge - z_cells[:3]
+    weights = [x[1] * x[2] / ((x[1] - x[0]) * (x[2] - x[0])), x[0] * x[2] / ((x[0] - x[1]) * (x[2] - x[1])),
+               x[0] * x[1] / ((x[0] - x[2]) * (x[1] - x[2]))]
+    edge_relief = float(np.dot(weights, prof[:3]))
     candidates = np.r_[c - tilt_gap * z_cells + prof, c - tilt_gap * z_edge + edge_relief]
     assert h[1] == pytest.approx(candidates.min(), abs=1e-8)
     assert h[1] > h[0] + 0.5 * prof[0]

@@ -24,27 +24,36 @@ CELSIUS = 273.15
 #: block FE's bore compliance relative to the ring (:func:`engine_bore_compliance`) without either
 BORE_COMPLIANCES = ("winkler", "computed")
 
+#: The axial grading of the engine's films (``Bearing.axial_grading``): middle cells about 4x the edge cells, the
+#: edge cell 0.42 of a uniform one (finer than a uniform grid of twice the cells) and the middle 1.5x (where the
+#: uniform grid study moved friction by < 0.4 %). Why: with the block's computed compliance the edge extremes
+#: (thinnest film, peak film and asperity pressure) moved by 2.3-6.3 % from 24 to 48 uniform axial cells; on 24
+#: graded cells they are within 0.3 % of the uniform 48 (benchmarks/RESULTS.md, grid study of the graded grid).
+ENGINE_AXIAL_GRADING = 4.0
 
-def edge_relief_profile(width, n_axial, depth, length, axial_grading=1.0):
+
+def edge_relief_profile(width, n_axial, depth, length, axial_grading=None):
     """Radial bore relief at the axial cell centres of a shell (m, + = larger gap), shape (n_axial,).
 
     Parabolic run-out over ``length`` m from each edge to ``depth`` m at the edge:
     ``depth * ((|z| - (width/2 - length)) / length)^2`` for ``|z| > width/2 - length``, 0 inside: an assumed
     smooth shape for a crowned shell or for the edge wear a shell takes when it runs in under a tilted journal
     (the values are declared in the engine TOML). Cells on the grid of :meth:`crankehd.ehd.Bearing.cell_z`
-    (``axial_grading`` as the bearing's). ``depth`` >= 0, 0 < ``length`` <= width/2 (m).
+    (``axial_grading`` as the bearing's; None: :data:`ENGINE_AXIAL_GRADING`). ``depth`` >= 0, 0 < ``length`` <=
+    width/2 (m).
     """
     width = check_range("width", width, 1e-4, 10.0, unit="m")
     depth = check_range("edge relief depth", depth, 0.0, 1e-3, unit="m")
     if depth == 0.0:
         return np.zeros(int(n_axial))
     length = check_range("edge relief length", length, 0.0, 0.5 * width, unit="m", low_inclusive=False)
-    z = axial_cell_centres(width, n_axial, axial_grading)
+    z = axial_cell_centres(width, n_axial, ENGINE_AXIAL_GRADING if axial_grading is None else axial_grading)
     run = np.clip((np.abs(z) - (0.5 * width - length)) / length, 0.0, None)
     return depth * run**2
 
 
-def engine_bore_compliance(engine, grid, *, rank=None, block_options=None, axial_grading=1.0) -> dict:
+def engine_bore_compliance(engine, grid, *, rank=None, block_options=None,
+                           axial_grading=ENGINE_AXIAL_GRADING) -> dict:
     """The block FE's bore compliance of every main bearing on a film grid (name "MB1".. -> BoreCompliance).
 
     :func:`crankehd.fem.bore_compliance.block_bore_compliance`: the bore operators of the engine's ``[block]``
@@ -84,7 +93,8 @@ def engine_bore_compliance(engine, grid, *, rank=None, block_options=None, axial
 
 
 def engine_bearings(engine, *, viscosity=None, radial_clearance=None, grid=None, edge_relief_depth=None,
-                    bore_compliance="winkler", bore_rank=None, block_options=None, axial_grading=1.0):
+                    bore_compliance="winkler", bore_rank=None, block_options=None,
+                    axial_grading=ENGINE_AXIAL_GRADING):
     """The main bearings (list of :class:`crankehd.ehd.Bearing`, MB1..MBn) and the :class:`Lubricant` of an engine.
 
     From ``[main_bearings]``: diameter, each bearing's width, radial clearance, the partial groove in the shell
@@ -114,7 +124,8 @@ def engine_bearings(engine, *, viscosity=None, radial_clearance=None, grid=None,
     grid : (int, int), optional
         (circumferential, axial) cells of every bearing; default the solver's default grid.
     axial_grading : float
-        Middle-to-edge ratio of the axial cell widths, [1, 50] (``Bearing.axial_grading``; 1: uniform).
+        Middle-to-edge ratio of the axial cell widths, [1, 50] (``Bearing.axial_grading``; 1: uniform); default
+        :data:`ENGINE_AXIAL_GRADING`.
     edge_relief_depth : float, optional
         Overrides the shells' edge relief depth (m), [0, c/2] (0: cylindrical bores), for sensitivity studies;
         its run-out length is the TOML's, or a quarter of the narrowest width when the TOML has none.

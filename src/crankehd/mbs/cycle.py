@@ -36,6 +36,7 @@ from ..validate import check_range
 from .balances import energy_balance, force_balance, model_bearings
 from .checkpoint import (CHECKPOINT, checkpoint_identity, mark_interrupted, read_checkpoint, restore_checkpoint,
                          write_checkpoint)
+from ..engine.bearings import ENGINE_AXIAL_GRADING
 from ..loads.kinematics import CYCLE_DEG
 #: CycleSettings.configuration: the whole crank train, or the crankshaft alone (strip-down motoring test)
 CONFIGURATIONS = ("full", "crank_only")
@@ -52,8 +53,8 @@ class CycleSettings:
 
     crankshaft: str = "flexible"       # "flexible" (the CMS crankshaft of crankehd.fem) or "rigid" (TOML throw data)
     grid: tuple = (90, 24)             # film cells (circumferential [4, 2000], axial [1, 2000]) of every bearing
-    axial_grading: float = 1.0         # EHD: middle-to-edge ratio of the axial cell widths, [1, 50] (1: uniform;
-                                       # crankehd.ehd.Bearing.axial_grading)
+    axial_grading: float = ENGINE_AXIAL_GRADING  # EHD: middle-to-edge ratio of the axial cell widths, [1, 50]
+                                       # (1: uniform; crankehd.ehd.Bearing.axial_grading)
     step_deg: float = 0.5              # crank-angle step (deg), [1e-3, 5]; halved where films are thin (Integrator)
     max_cycles: int = 4                # at most this many cycles, [1, 50]
     tolerance: float = 0.01            # periodic state: cycle-to-cycle load change below this, (0, 1)

@@ -102,6 +102,7 @@ def test_every_speed_is_checked_before_the_first_runs(tmp_path, fake, capsys):
     (["--speeds", "800,30000"], "--speeds = 30000 rpm is outside the allowed range [50, 20000] rpm"),
     (["--speed", "1600", "--grid", "4x9"], "--grid (circumferential) = 4 is outside the allowed range [8, 4000]"),
     (["--speed", "1600", "--step-deg", "9"], "--step-deg = 9 deg is outside the allowed range [0.01, 5] deg"),
+    (["--speed", "1600", "--axial-grading", "0.5"], "--axial-grading = 0.5 is outside the allowed range [1, 50]"),
     (["--speed", "1600", "--cycles", "0"], "--cycles = 0 is outside the allowed range [1, 50]"),
     (["--speed", "1600", "--degrees", "800"], "--degrees = 800 deg is outside the allowed range (0, 720] deg"),
     (["--speed", "1600", "--run-in-deg", "-1"], "--run-in-deg = -1 deg is outside the allowed range"),

@@ -75,6 +75,23 @@ def test_graded_grid_conserves_mass(oil):
         assert abs(r.supply_flow - r.side_flow) <= 1e-9 * r.side_flow
 
 
+def test_a_groove_narrower_than_its_cells_feeds_the_cells_holding_its_middle():
+    """On 8 graded axial cells of a 30 mm shell the middle cells are 6.7 mm wide, their centres 3.3 mm from the
+    groove's middle: a 4 mm groove covers no centre and feeds the two cells either side of it (on their common
+    face); over its angular extent only. Where the groove covers centres, those cells alone."""
+    b = Bearing(diameter=D, width=0.030, radial_clearance=C, grid=(36, 8), axial_grading=4.0,
+                grooves=(Groove(270.0, 90.0, 0.004),), supply_pressure=0.5e6)
+    assert np.all(np.abs(b.cell_z()[3:5]) > 0.002)
+    m = b.feed_mask()
+    upper = np.cos(b.cell_angles()) > 0.0
+    assert np.array_equal(m[:, 3], upper) and np.array_equal(m[:, 4], upper)
+    assert not m[:, [0, 1, 2, 5, 6, 7]].any()
+    fine = Bearing(diameter=D, width=0.030, radial_clearance=C, grid=(36, 24), axial_grading=4.0,
+                   grooves=(Groove(270.0, 90.0, 0.004),), supply_pressure=0.5e6)
+    covered = np.abs(fine.cell_z()) <= 0.002
+    assert np.array_equal(fine.feed_mask(), upper[:, None] & covered[None, :])
+
+
 def test_tilted_journal_edge_gap_is_exact_on_a_graded_grid(oil):
     """The rigid tilted journal's thinnest film c - e - tilt L/2 at z = -L/2 is exact on any axial cells (the
     extrapolation to the edge is exact for a gap linear in z)."""

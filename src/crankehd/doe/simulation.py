@@ -71,7 +71,8 @@ def simulation_model(mode: str, options: Mapping | None = None, target: tuple | 
         settings = doe_settings(**{k: options.get(k) for k in ("grid", "step_deg", "crankshaft", "max_cycles",
                                                                  "tolerance")})
         default = CycleSettings()
-        keys = ("crankshaft", "grid", "step_deg", "max_cycles", "tolerance", "run_in_deg", "cycle_deg")
+        keys = ("crankshaft", "grid", "axial_grading", "step_deg", "max_cycles", "tolerance", "run_in_deg",
+                "cycle_deg")
         model = {k: getattr(settings, k) for k in keys}
         model["grid"] = list(model["grid"])
         model["modes"] = DEFAULT_FLEXIBLE_MODES if settings.crankshaft == "flexible" else 0
@@ -80,11 +81,12 @@ def simulation_model(mode: str, options: Mapping | None = None, target: tuple | 
         same = all(getattr(settings, k) == getattr(default, k) for k in keys) and model["block"] == DEFAULT_BLOCK
         return {"mode": "full", "description": "coupled multibody cycle to the periodic state (crankehd.mbs)",
                 **model, "same_as_run_default": same}
+    from ..engine import ENGINE_AXIAL_GRADING
     from ..fast import SCREENING_GRID, SCREENING_STEP_DEG
     return {"mode": "fast", "description": "rigid-crank bearing loads with the EHD films alone (crankehd.fast)",
             "crankshaft": "rigid (loads of the statically determinate split)",
-            "grid": list(options.get("grid", SCREENING_GRID)), "step_deg": options.get("step_deg", SCREENING_STEP_DEG),
-            "same_as_run_default": False}
+            "grid": list(options.get("grid", SCREENING_GRID)), "axial_grading": ENGINE_AXIAL_GRADING,
+            "step_deg": options.get("step_deg", SCREENING_STEP_DEG), "same_as_run_default": False}
 
 
 def describe_model(model: dict) -> str:
@@ -92,14 +94,21 @@ def describe_model(model: dict) -> str:
     if model["mode"] == "full":
         grid = "x".join(str(g) for g in model["grid"])
         # (a model recorded before the block option ran the rigid block, the default then)
-        text = (f"full: {model['crankshaft']} crankshaft, {model.get('block', 'rigid')} block, {grid} films, "
-                f"{model['step_deg']:g} deg steps")
+        text = (f"full: {model['crankshaft']} crankshaft, {model.get('block', 'rigid')} block, {grid} films"
+                f"{_graded(model)}, {model['step_deg']:g} deg steps")
         return text + (" (the crankehd run default)" if model["same_as_run_default"] else
                        " (not the crankehd run default)")
     if model["mode"] == "fast":
         grid = "x".join(str(g) for g in model["grid"])
-        return f"fast: rigid-crank loads + EHD films, {grid}, {model['step_deg']:g} deg steps (screening)"
+        return (f"fast: rigid-crank loads + EHD films, {grid}{_graded(model)}, {model['step_deg']:g} deg steps "
+                "(screening)")
     return f"custom: {model.get('evaluator')}"
+
+
+def _graded(model: dict) -> str:
+    """" (axially graded R)" for a model on graded films (a model recorded before the option: uniform)."""
+    grading = model.get("axial_grading") or 1.0
+    return "" if grading == 1.0 else f" (axially graded {grading:g})"
 
 
 class EvaluatorUnavailable(CrankEHDError, ImportError):

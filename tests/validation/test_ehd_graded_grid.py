@@ -207,3 +207,49 @@ def test_modal_compliance_on_a_graded_grid_equals_its_dense_operator(oil):
     dense = FilmSolver(Bearing(**kw, compliance=mc.dense()), oil).evaluate(**state, tangent=False)
     assert np.allclose(modal.force, dense.force, rtol=1e-6, atol=1e-6 * np.abs(dense.force).max())
     assert modal.min_film_thickness == pytest.approx(dense.min_film_thickness, rel=1e-6)
+
+
+def _perturbed(state, name, h):
+    s = dict(state)
+    tilt, rate = list(s["tilt"]), list(s["tilt_rate"])
+    if name.startswith("tilt"):
+        tilt[int(name[-1])] += h
+    elif name.startswith("rate"):
+        rate[int(name[-1])] += h
+    else:
+        s[name] += h
+    s["tilt"], s["tilt_rate"] = tuple(tilt), tuple(rate)
+    return s
+
+
+@pytest.mark.parametrize("with_block", [False, True])
+def test_graded_grid_tangent_matches_finite_differences(oil, with_block):
+    """Stiffness, damping, friction row and spin column on graded cells, without and with an axially varying
+    block compliance (the weighted modes), against central differences of converged transient solves (steps as
+    tests/unit/test_ehd_modal_compliance.py; the spin step 3e-2 rad/s: at 1e-2 the amplitude iteration's
+    tolerance shows, 1.4e-6 on uniform and graded cells alike, at 3e-2 and 1e-1 both agree within 5e-10)."""
+    grid = (36, 10)
+    kw = dict(diameter=D, width=0.030, radial_clearance=C, grid=grid, axial_grading=4.0,
+              grooves=(Groove(270.0, 90.0, 0.004),), supply_pressure=0.5e6)
+    if with_block:
+        bore = on_grid(_operator(), grid, axial_weights=graded_axial_widths(1.0, grid[1], 4.0) * grid[1])
+        kw["compliance"] = ModalCompliance.separable(*bore.factors, bore.values, axial_weights=bore.axial_weights)
+    state = dict(x=8e-6, y=-38e-6, vx=0.01, vy=-0.004, omega_journal=OMEGA, tilt=(1e-4, -2e-4),
+                 tilt_rate=(0.02, 0.01))
+    s = FilmSolver(Bearing(**kw), oil)
+    s.evaluate(**state)
+    s.commit()
+    ref = s.evaluate(**state, dt=1e-4, friction_tangent=True)
+    steps = {"x": 3e-10, "y": 3e-10, "tilt0": 3e-8, "tilt1": 3e-8, "vx": 1e-7, "vy": 1e-7, "rate0": 1e-5,
+             "rate1": 1e-5, "omega_journal": 3e-2}
+    fd = []
+    for name, h in steps.items():
+        out = [s.evaluate(**_perturbed(dict(state, dt=1e-4), name, sgn * h), tangent=False) for sgn in (1, -1)]
+        fd.append([(np.r_[o.force, o.moment, o.friction_torque]) for o in out])
+    fd = np.column_stack([(a - b_) / (2 * h) for (a, b_), h in zip(fd, steps.values())])
+    an = np.vstack([np.hstack([ref.stiffness, ref.damping]), np.r_[ref.friction_stiffness, ref.friction_damping]])
+    an = np.hstack([an, ref.spin_derivative[:, None]])
+    for rows in (slice(0, 2), slice(2, 4), slice(4, 5)):
+        for cols in (slice(0, 2), slice(2, 4), slice(4, 6), slice(6, 8), slice(8, 9)):
+            scale = np.abs(fd[rows, cols]).max()
+            assert np.abs(an[rows, cols] - fd[rows, cols]).max() <= 1e-6 * scale, (rows, cols)

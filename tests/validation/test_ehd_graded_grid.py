@@ -77,8 +77,9 @@ def test_graded_grid_conserves_mass(oil):
 
 def test_a_groove_narrower_than_its_cells_feeds_the_cells_holding_its_middle():
     """On 8 graded axial cells of a 30 mm shell the middle cells are 6.7 mm wide, their centres 3.3 mm from the
-    groove's middle: a 4 mm groove covers no centre and feeds the two cells either side of it (on their common
-    face); over its angular extent only. Where the groove covers centres, those cells alone."""
+    groove's middle: a 4 mm groove covers no centre and feeds the two cells either side of it (2 mm, 30 % of
+    each); over its angular extent only. Where the groove covers centres, those cells alone; a groove covering
+    less than a quarter of any cell and no centre is refused."""
     b = Bearing(diameter=D, width=0.030, radial_clearance=C, grid=(36, 8), axial_grading=4.0,
                 grooves=(Groove(270.0, 90.0, 0.004),), supply_pressure=0.5e6)
     assert np.all(np.abs(b.cell_z()[3:5]) > 0.002)
@@ -90,6 +91,9 @@ def test_a_groove_narrower_than_its_cells_feeds_the_cells_holding_its_middle():
                    grooves=(Groove(270.0, 90.0, 0.004),), supply_pressure=0.5e6)
     covered = np.abs(fine.cell_z()) <= 0.002
     assert np.array_equal(fine.feed_mask(), upper[:, None] & covered[None, :])
+    with pytest.raises(InputError, match="cover no cell"):
+        Bearing(diameter=D, width=0.030, radial_clearance=C, grid=(36, 8), axial_grading=4.0,
+                grooves=(Groove(270.0, 90.0, 0.0015),), supply_pressure=0.5e6)
 
 
 def test_tilted_journal_edge_gap_is_exact_on_a_graded_grid(oil):

@@ -64,8 +64,9 @@ class ModalCoupling:
         """Solve the film with the modal deformation (quasi-Newton on the amplitudes around :meth:`solve_robust`).
 
         Stops when the amplitude residual is below ``options.compliance_tol`` times the larger of the radial
-        clearance and the largest deformation; ``ctx`` is left at the converged gap and ``u_dense`` is the
-        converged deformation. Returns what :meth:`solve_robust` returns.
+        clearance and the largest deformation, or below ``options.compliance_floor_tol`` times it once a step no
+        longer shrinks it (the film solve's round-off floor); ``ctx`` is left at the converged gap and ``u_dense``
+        is the converged deformation. Returns what :meth:`solve_robust` returns.
         """
         o = self.opts
         mc, s = self.modal, self.ms
@@ -90,6 +91,7 @@ class ModalCoupling:
         hr, u_old, u = np.empty(n), np.empty(n), np.empty(n)
         ctx["hr"], ctx["u_old"] = hr, u_old
         tol = o.compliance_tol * self.b.radial_clearance
+        floor = o.compliance_floor_tol * self.b.radial_clearance
         limit = o.compliance_step_limit * self.b.radial_clearance
         r, r_prev = self._modal_r, None
         last, size, halvings = np.inf, np.inf, 0
@@ -109,7 +111,8 @@ class ModalCoupling:
             p, th = p1, th1
             self.n_modal_outer += 1
             size = _residual(mc, s, p, self.F[nodes.F_PB], a, r)
-            if size <= tol * max(1.0, float(np.max(np.abs(u))) / self.b.radial_clearance):
+            scale = max(1.0, float(np.max(np.abs(u))) / self.b.radial_clearance)
+            if size <= tol * scale or (size <= floor * scale and size > o.compliance_rate * last):
                 self._modal_a, self._modal_u, self._modal_x, self._modal_hist = a, u, x, hist
                 self.u_dense = u
                 return p, th, lu, it, edge

@@ -402,15 +402,19 @@ class Bearing:
         """Boolean (n_circ, n_axial): cells inside a groove or oil hole (held at the supply pressure).
 
         A cell is inside when its centre is; a groove that covers no axial centre (narrower than the cells
-        around it, as on a coarse graded grid) feeds the cells whose axial extent holds its middle."""
+        around it, as on a coarse graded grid) feeds the cells it covers by at least a quarter of their width
+        (none: the Bearing is refused, the grid too coarse for it)."""
         a, z = np.meshgrid(self.cell_angles(), self.cell_z(), indexing="ij")
         m = np.zeros(a.shape, dtype=bool)
-        faces = -0.5 * self.width + np.concatenate([[0.0], np.cumsum(self.axial_widths())])
+        widths = self.axial_widths()
+        faces = -0.5 * self.width + np.concatenate([[0.0], np.cumsum(widths)])
         for g in self.grooves:
             inside = g.mask(a, z)
             if not inside.any():
-                holds = (faces[:-1] <= g.axial_position + 1e-15) & (g.axial_position - 1e-15 <= faces[1:])
-                inside = g.mask(a, np.broadcast_to(np.where(holds, g.axial_position, np.inf), a.shape))
+                lo, hi = g.axial_position - 0.5 * g.width, g.axial_position + 0.5 * g.width
+                overlap = np.minimum(faces[1:], hi) - np.maximum(faces[:-1], lo)
+                feeds = overlap >= 0.25 * widths
+                inside = g.mask(a, np.broadcast_to(np.where(feeds, g.axial_position, np.inf), a.shape))
             m |= inside
         for o in self.oil_holes:
             m |= o.mask(a, z, self.radius)

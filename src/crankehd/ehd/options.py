@@ -77,6 +77,9 @@ class SolverOptions:
     #: a ModalCompliance's coupling stops when its amplitude residual is below this times the larger of the radial
     #: clearance and the largest deformation (the film's own error_tol sets the floor it can reach), (0, 1e-3]
     compliance_tol: float = 1e-11
+    #: ... or below this (same scale) once a step no longer shrinks it by compliance_rate: the round-off floor of
+    #: the film's solve, reached before compliance_tol on sharply peaked edge films (graded cells), [0, 1e-3]
+    compliance_floor_tol: float = 1e-9
     #: ... and refreshes its k x k Jacobian when a step shrinks that residual by less than this factor, (0, 1)
     compliance_rate: float = 0.3
     #: ... whose steps move the bore by at most this many radial clearances, (0, 100]
@@ -131,6 +134,7 @@ _RANGES = {
     "smw_max_cells": (1, 1000, False, False),
     "gap_continuation_start": (0.0, 10.0, True, False),
     "compliance_tol": (0.0, 1e-3, True, False),
+    "compliance_floor_tol": (0.0, 1e-3, False, False),
     "compliance_rate": (0.0, 1.0, True, True),
     "compliance_step_limit": (0.0, 100.0, True, False),
     "compliance_max_outer": (1, 1000, False, False),

@@ -85,10 +85,10 @@ def test_doe_summary_says_which_model_ran(tmp_path, monkeypatch, capsys):
     simulation = json.loads((out / "summary.json").read_text())["simulation"]
     assert simulation["mode"] == "full" and simulation["same_as_run_default"] is True
     assert (simulation["crankshaft"], simulation["grid"], simulation["step_deg"]) == ("flexible", [90, 24], 0.5)
-    assert simulation["axial_grading"] == 4.0
+    assert simulation["axial_grading"] == 8.0
     assert simulation["modes"] == 20
     assert (simulation["block"], simulation["bore_compliance"]) == ("flexible", "computed")
-    assert "model: full: flexible crankshaft, flexible block, 90x24 films (axially graded 4), 0.5 deg steps (the " \
+    assert "model: full: flexible crankshaft, flexible block, 90x24 films (axially graded 8), 0.5 deg steps (the " \
         "crankehd run default)" in \
         capsys.readouterr().out
     fast = tmp_path / "fast"

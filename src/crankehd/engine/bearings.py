@@ -24,12 +24,13 @@ CELSIUS = 273.15
 #: block FE's bore compliance relative to the ring (:func:`engine_bore_compliance`) without either
 BORE_COMPLIANCES = ("winkler", "computed")
 
-#: The axial grading of the engine's films (``Bearing.axial_grading``): middle cells about 4x the edge cells, the
-#: edge cell 0.42 of a uniform one (finer than a uniform grid of twice the cells) and the middle 1.5x (where the
-#: uniform grid study moved friction by < 0.4 %). Why: with the block's computed compliance the edge extremes
-#: (thinnest film, peak film and asperity pressure) moved by 2.3-6.3 % from 24 to 48 uniform axial cells; on 24
-#: graded cells they are within 0.3 % of the uniform 48 (benchmarks/RESULTS.md, grid study of the graded grid).
-ENGINE_AXIAL_GRADING = 4.0
+#: The axial grading of the engine's films (``Bearing.axial_grading``): middle cells about 8x the edge cells; on
+#: 24 cells the edge cell is 0.23 of a uniform one and the middle 1.9x. Why: with the block's computed compliance
+#: the edge extremes (thinnest film, peak film and asperity pressure) moved by 2.3-6.3 % from 24 to 48 uniform
+#: axial cells; the asperity peak, where the gap falls by several roughnesses across an edge cell, converges with
+#: the edge cell's width. With 4 it still moved by 2.6 %, with 8 every quantity by at most 1.5 % from 24 to 48
+#: graded cells (benchmarks/RESULTS.md, grid study of the graded grid).
+ENGINE_AXIAL_GRADING = 8.0
 
 
 def edge_relief_profile(width, n_axial, depth, length, axial_grading=None):

@@ -102,6 +102,6 @@ def test_cycle(monkeypatch, capsys, tmp_path):
     # temperature (FilmEnergy.cycle_start; 781.8 W with the bore per cell on the 95 C housing); 789.7 W since the
     # minimum film includes the edges' (793.4 before: the step rule, driven by the minimum film, halves more steps);
     # 839.5 W since the engine's films are graded toward the edges (ENGINE_AXIAL_GRADING 8; 824.3 W with 4): on 9
-    # axial cells the middle one is then 2.1x as wide as a uniform one (--axial-grading 1 for uniform cells)
+    # axial cells the middle one is then 1.8x as wide as a uniform one (--axial-grading 1 for uniform cells)
     assert total_friction_power(out) == pytest.approx(839.5, abs=0.2)
     assert (tmp_path / "film.parquet").exists() and (tmp_path / "summary.json").exists()

@@ -25,7 +25,7 @@ CELSIUS = 273.15
 BORE_COMPLIANCES = ("winkler", "computed")
 
 #: The axial grading of the engine's films (``Bearing.axial_grading``): middle cells about 8x the edge cells; on
-#: 24 cells the edge cell is 0.23 of a uniform one and the middle 1.9x. Why: with the block's computed compliance
+#: 24 cells the edge cell is 0.26 of a uniform one and the middle 1.8x. Why: with the block's computed compliance
 #: the edge extremes (thinnest film, peak film and asperity pressure) moved by 2.3-6.3 % from 24 to 48 uniform
 #: axial cells; the asperity peak, where the gap falls by several roughnesses across an edge cell, converges with
 #: the edge cell's width. With 4 it still moved by 2.6 %, with 8 every quantity by at most 1.5 % from 24 to 48

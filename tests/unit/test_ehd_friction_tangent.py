@@ -13,6 +13,7 @@ import pytest
 
 from crankehd.ehd import Bearing, FilmSolver, Groove, Lubricant
 from crankehd.ehd.contact import composite_modulus, greenwood_tripp_K
+from tangent_check import perturbed
 
 D, C, L = 0.080, 42.5e-6, 0.030
 OMEGA = 1600 * 2 * math.pi / 60
@@ -20,24 +21,11 @@ STEPS = {"x": 3e-10, "y": 3e-10, "tilt0": 3e-8, "tilt1": 3e-8, "vx": 1e-7, "vy":
          "rate1": 1e-5, "omega_journal": 1e-2}
 
 
-def _perturbed(state, name, h):
-    s = dict(state)
-    tilt, rate = list(s["tilt"]), list(s["tilt_rate"])
-    if name.startswith("tilt"):
-        tilt[int(name[-1])] += h
-    elif name.startswith("rate"):
-        rate[int(name[-1])] += h
-    else:
-        s[name] += h
-    s["tilt"], s["tilt_rate"] = tuple(tilt), tuple(rate)
-    return s
-
-
 def _fd(solver, state, name):
     h = STEPS[name]
     out = []
     for sgn in (1.0, -1.0):
-        r = solver.evaluate(**_perturbed(state, name, sgn * h), tangent=False)
+        r = solver.evaluate(**perturbed(state, name, sgn * h), tangent=False)
         out.append(np.r_[r.force, r.moment, r.friction_torque])
     return (out[0] - out[1]) / (2 * h)
 
@@ -82,7 +70,7 @@ def test_friction_row_and_spin_column_match_finite_differences(case):
         s.evaluate(**{**state, "dt": None})
         s.commit()
     ref = s.evaluate(**state, friction_tangent=True)
-    plain = s.evaluate(**_perturbed(state, "x", 0.0), tangent=True)     # the cached answer, same force tangent
+    plain = s.evaluate(**perturbed(state, "x", 0.0), tangent=True)     # the cached answer, same force tangent
     assert np.array_equal(ref.stiffness, plain.stiffness)
     names = ["x", "y", "tilt0", "tilt1", "vx", "vy", "rate0", "rate1", "omega_journal"]
     fd = np.column_stack([_fd(s, state, n) for n in names])         # rows Fx, Fy, Mx, My, Tf

@@ -16,6 +16,7 @@ from crankehd.errors import InputError
 from crankehd.ehd import (Bearing, FilmSolver, Groove, Lubricant, ModalCompliance, SolverOptions,
                           thin_ring_compliance)
 from crankehd.ehd.contact import composite_modulus, greenwood_tripp_K
+from tangent_check import assert_tangent_matches, central_differences
 
 D, C, L = 0.080, 42.5e-6, 0.030
 OMEGA = 1600 * 2 * math.pi / 60
@@ -159,19 +160,6 @@ def test_identity_basis_equals_winkler_housing_compliance(oil):
         np.testing.assert_allclose(an, ref, rtol=0, atol=1e-6 * np.abs(ref).max(), err_msg=name)
 
 
-def _perturbed(state, name, h):
-    s = dict(state)
-    tilt, rate = list(s["tilt"]), list(s["tilt_rate"])
-    if name.startswith("tilt"):
-        tilt[int(name[-1])] += h
-    elif name.startswith("rate"):
-        rate[int(name[-1])] += h
-    else:
-        s[name] += h
-    s["tilt"], s["tilt_rate"] = tuple(tilt), tuple(rate)
-    return s
-
-
 def test_modal_tangent_matches_finite_differences(oil):
     """Stiffness, damping, friction row and spin column with an engine-size ring compliance (k = all ring modes,
     transient: the deformation's rate enters the squeeze term) against central differences of converged
@@ -180,17 +168,7 @@ def test_modal_tangent_matches_finite_differences(oil):
     ref, s = _transient(b, oil, friction_tangent=True)
     steps = {"x": 3e-10, "y": 3e-10, "tilt0": 3e-8, "tilt1": 3e-8, "vx": 1e-7, "vy": 1e-7, "rate0": 1e-5,
              "rate1": 1e-5, "omega_journal": 1e-2}
-    fd = []
-    for name, h in steps.items():
-        out = [s.evaluate(**_perturbed(dict(STATE, dt=1e-4), name, sgn * h), tangent=False) for sgn in (1, -1)]
-        fd.append([(np.r_[o.force, o.moment, o.friction_torque]) for o in out])
-    fd = np.column_stack([(a - b_) / (2 * h) for (a, b_), h in zip(fd, steps.values())])
-    an = np.vstack([np.hstack([ref.stiffness, ref.damping]), np.r_[ref.friction_stiffness, ref.friction_damping]])
-    an = np.hstack([an, ref.spin_derivative[:, None]])
-    for rows in (slice(0, 2), slice(2, 4), slice(4, 5)):
-        for cols in (slice(0, 2), slice(2, 4), slice(4, 6), slice(6, 8), slice(8, 9)):
-            scale = np.abs(fd[rows, cols]).max()
-            assert np.abs(an[rows, cols] - fd[rows, cols]).max() <= 1e-6 * scale, (rows, cols)
+    assert_tangent_matches(ref, central_differences(s, dict(STATE, dt=1e-4), steps), 1e-6)
     # the deformation matters for the tangent: at frozen amplitudes it would be far off
     rigid, _ = _transient(Bearing(**KW), oil)
     assert np.abs(rigid.stiffness[:2, :2]).max() > 3 * np.abs(ref.stiffness[:2, :2]).max()

@@ -16,6 +16,7 @@ from crankehd.ehd import Bearing, FilmSolver, Groove, Lubricant, ModalCompliance
 from crankehd.ehd import closed_form as cf
 from crankehd.ehd.bearing import graded_axial_widths
 from crankehd.fem.bore_compliance import BoreOperator, axial_values, circumferential_values, on_grid
+from tangent_check import assert_tangent_matches, central_differences
 
 ETA, RHO = 9.6e-3, 850.0
 D, C = 0.080, 42.5e-6
@@ -213,18 +214,6 @@ def test_modal_compliance_on_a_graded_grid_equals_its_dense_operator(oil):
     assert modal.min_film_thickness == pytest.approx(dense.min_film_thickness, rel=1e-6)
 
 
-def _perturbed(state, name, h):
-    s = dict(state)
-    tilt, rate = list(s["tilt"]), list(s["tilt_rate"])
-    if name.startswith("tilt"):
-        tilt[int(name[-1])] += h
-    elif name.startswith("rate"):
-        rate[int(name[-1])] += h
-    else:
-        s[name] += h
-    s["tilt"], s["tilt_rate"] = tuple(tilt), tuple(rate)
-    return s
-
 
 @pytest.mark.parametrize("with_block", [False, True])
 def test_graded_grid_tangent_matches_finite_differences(oil, with_block):
@@ -246,14 +235,4 @@ def test_graded_grid_tangent_matches_finite_differences(oil, with_block):
     ref = s.evaluate(**state, dt=1e-4, friction_tangent=True)
     steps = {"x": 3e-10, "y": 3e-10, "tilt0": 3e-8, "tilt1": 3e-8, "vx": 1e-7, "vy": 1e-7, "rate0": 1e-5,
              "rate1": 1e-5, "omega_journal": 3e-2}
-    fd = []
-    for name, h in steps.items():
-        out = [s.evaluate(**_perturbed(dict(state, dt=1e-4), name, sgn * h), tangent=False) for sgn in (1, -1)]
-        fd.append([(np.r_[o.force, o.moment, o.friction_torque]) for o in out])
-    fd = np.column_stack([(a - b_) / (2 * h) for (a, b_), h in zip(fd, steps.values())])
-    an = np.vstack([np.hstack([ref.stiffness, ref.damping]), np.r_[ref.friction_stiffness, ref.friction_damping]])
-    an = np.hstack([an, ref.spin_derivative[:, None]])
-    for rows in (slice(0, 2), slice(2, 4), slice(4, 5)):
-        for cols in (slice(0, 2), slice(2, 4), slice(4, 6), slice(6, 8), slice(8, 9)):
-            scale = np.abs(fd[rows, cols]).max()
-            assert np.abs(an[rows, cols] - fd[rows, cols]).max() <= 1e-6 * scale, (rows, cols)
+    assert_tangent_matches(ref, central_differences(s, dict(state, dt=1e-4), steps), 1e-6)

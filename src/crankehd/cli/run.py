@@ -202,7 +202,8 @@ def plan_run(args) -> Plan:
         engine = with_supply_temperature(engine, args.oil_temperature + CELSIUS)
     speeds = parse_speeds(args)
     grid = parse_grid(args.grid)
-    check_range("--axial-grading", args.axial_grading, 1.0, 50.0)
+    from ..ehd.bearing import AXIAL_GRADING_RANGE
+    check_range("--axial-grading", args.axial_grading, *AXIAL_GRADING_RANGE)
     check_range("--step-deg", args.step_deg, 0.01, 5.0, unit="deg")
     check_range("--cycles", args.cycles, 1, 50)
     check_range("--degrees", args.degrees, 0.0, 720.0, unit="deg", low_inclusive=False)

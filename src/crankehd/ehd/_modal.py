@@ -3,11 +3,12 @@
 and gives its tangent with the deformation adjusting.
 
 The deformation is ``u = V a`` with the k modal amplitudes a (m) as extra unknowns: ``r(a) = s * (V^T W (p +
-p_b)(a)) - a = 0`` (W the cells' area weights of a graded grid, I on a uniform one), the film's (p, theta) solved at the gap ``h_rigid + V a`` for each a (a nonlinear Schur complement: the
-film is eliminated by its own Newton). A quasi-Newton on a around it: ``a += H r`` with H the inverse of
-``I - S K_aa`` (``K_aa = d(V^T (p + p_b))/da`` from the adjoint of the converged film, k transposed solves on its
-factorisation), kept between evaluations and improved by Broyden's update after each step; recomputed when a step
-does not shrink the residual by ``options.compliance_rate`` and at every tangent. The start is the last solution
+p_b)(a)) - a = 0`` (W the cells' area weights of a graded grid, I on a uniform one), the film's (p, theta) solved
+at the gap ``h_rigid + V a`` for each a (a nonlinear Schur complement: the film is eliminated by its own Newton).
+A quasi-Newton on a around it: ``a += H r`` with H the inverse of ``I - S K_aa`` (``K_aa = d(V^T (p + p_b))/da``
+from the adjoint of the converged film, k transposed solves on its factorisation), kept between evaluations and
+improved by Broyden's update after each step; recomputed when a step does not shrink the residual by
+``options.compliance_rate`` and at every tangent. The start is the last solution
 moved by the last tangent's da/d(q, qd). ``docs/theory.md`` (reduced compliance).
 """
 

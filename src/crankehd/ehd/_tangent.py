@@ -342,8 +342,7 @@ class AdjointTangent:
                                            state=None)
                 Y[:, col] = yc
         # generalised force directions: d(Fx, Fy, Mx, My)/d(p + p_b)_k
-        nvec = np.column_stack([self.sa, -self.ca, self.zz * self.ca, self.zz * self.sa]) * area[:, None]
-        T = nvec.T @ Y
+        T = self.nvec.T @ Y
         return T[:, :4].copy(), T[:, 4:].copy(), None
 
     def _adjoint_rhs_buffer(self, m):

@@ -34,6 +34,10 @@ DEFAULT_GRID = (150, 24)
 #: boundary lubrication; the exact table was not re-checked). A declared default: set it per bearing.
 DEFAULT_BOUNDARY_FRICTION = 0.1
 
+#: Allowed middle-to-edge ratios of the axial cell widths (``Bearing.axial_grading``, every place that takes one):
+#: 1 is uniform, at 50 the edge cells are about a fiftieth of the middle ones
+AXIAL_GRADING_RANGE = (1.0, 50.0)
+
 
 def graded_axial_widths(width, n_axial, grading=1.0):
     """Axial cell widths (m) of a grid refined symmetrically toward both edges, shape (n_axial,).
@@ -60,7 +64,7 @@ def graded_axial_widths(width, n_axial, grading=1.0):
         The widths (m), symmetric, summing to L.
     """
     check_positive("graded_axial_widths width", width, unit="m")
-    check_range("Bearing.axial_grading", grading, 1.0, 50.0)
+    check_range("Bearing.axial_grading", grading, *AXIAL_GRADING_RANGE)
     n = int(n_axial)
     if grading == 1.0:
         return np.full(n, width / n)
@@ -253,7 +257,8 @@ class Bearing:
         check_range("Bearing.grid[0] (circumferential cells)", nt, 8, 4000)
         check_range("Bearing.grid[1] (axial cells)", nz, 2, 1000)
         object.__setattr__(self, "grid", (nt, nz))
-        object.__setattr__(self, "axial_grading", check_range("Bearing.axial_grading", self.axial_grading, 1.0, 50.0))
+        object.__setattr__(self, "axial_grading",
+                           check_range("Bearing.axial_grading", self.axial_grading, *AXIAL_GRADING_RANGE))
         for g in self.grooves:
             if not isinstance(g, Groove):
                 raise InputError(f"Bearing.grooves must hold Groove objects, got {g!r}")
@@ -328,7 +333,7 @@ class Bearing:
         if dev > 1e-9:
             raise InputError(f"Bearing.compliance (ModalCompliance) was built on other axial cells: its weights "
                              f"differ from this grid's (axial_grading = {self.axial_grading:g}) by up to {dev:.3g}; "
-                             "build it on the bearing's cells (fem.bore_compliance.on_grid(..., axial_widths=))")
+                             "build it on the bearing's cells (fem.bore_compliance.on_grid(..., axial_weights=))")
 
     def _set_surface_roughness(self):
         """Validate the two surface roughnesses (if given) and set the composite ``roughness`` from them."""

@@ -16,9 +16,10 @@ The multibody model itself (bodies, joints, bearing connectors) is built in :mod
 analysed in :mod:`crankehd.analysis`.
 """
 
-from .bearings import (BORE_COMPLIANCES, ENGINE_AXIAL_GRADING, edge_relief_profile, engine_bearings, engine_bore_compliance,
-                       engine_lubricant, with_supply_temperature)
+from .bearings import (BORE_COMPLIANCES, ENGINE_AXIAL_GRADING, edge_relief_profile, engine_bearings,
+                       engine_bore_compliance, engine_lubricant, with_supply_temperature)
 from .films import THERMAL_KINDS, film_solvers, heat_balance, rebuild_solver, solver_spec, thermal_model
 
-__all__ = ["BORE_COMPLIANCES", "ENGINE_AXIAL_GRADING", "THERMAL_KINDS", "edge_relief_profile", "engine_bearings", "engine_bore_compliance", "engine_lubricant", "film_solvers",
-           "heat_balance", "rebuild_solver", "solver_spec", "thermal_model", "with_supply_temperature"]
+__all__ = ["BORE_COMPLIANCES", "ENGINE_AXIAL_GRADING", "THERMAL_KINDS", "edge_relief_profile", "engine_bearings",
+           "engine_bore_compliance", "engine_lubricant", "film_solvers", "heat_balance", "rebuild_solver",
+           "solver_spec", "thermal_model", "with_supply_temperature"]

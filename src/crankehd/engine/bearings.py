@@ -12,7 +12,7 @@ import numpy as np
 
 from ..config import Engine, load_engine
 from ..ehd import Bearing, Groove, Lubricant, ModalCompliance
-from ..ehd.bearing import DEFAULT_GRID, axial_cell_centres, graded_axial_widths
+from ..ehd.bearing import AXIAL_GRADING_RANGE, DEFAULT_GRID, axial_cell_centres, graded_axial_widths
 from ..ehd.contact import composite_modulus, greenwood_tripp_K
 from ..errors import InputError
 from ..validate import check_range
@@ -167,7 +167,7 @@ def engine_bearings(engine, *, viscosity=None, radial_clearance=None, grid=None,
                   housing_compliance=0.0 if computed else mb.housing_compliance)
     if grid is not None:
         common["grid"] = tuple(grid)
-    common["axial_grading"] = check_range("axial_grading", axial_grading, 1.0, 50.0)
+    common["axial_grading"] = check_range("axial_grading", axial_grading, *AXIAL_GRADING_RANGE)
     depth = (0.0 if computed else mb.edge_relief_depth) if edge_relief_depth is None else check_range(
         "edge_relief_depth", edge_relief_depth, 0.0, 0.5 * c, unit="m")
     length = mb.edge_relief_length if mb.edge_relief_length > 0.0 else 0.25 * min(mb.widths)

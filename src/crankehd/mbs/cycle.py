@@ -36,6 +36,7 @@ from ..validate import check_range
 from .balances import energy_balance, force_balance, model_bearings
 from .checkpoint import (CHECKPOINT, checkpoint_identity, mark_interrupted, read_checkpoint, restore_checkpoint,
                          write_checkpoint)
+from ..ehd.bearing import AXIAL_GRADING_RANGE
 from ..engine.bearings import ENGINE_AXIAL_GRADING
 from ..loads.kinematics import CYCLE_DEG
 #: CycleSettings.configuration: the whole crank train, or the crankshaft alone (strip-down motoring test)
@@ -98,7 +99,7 @@ class CycleSettings:
         for name, g in zip(("grid[0]", "grid[1]"), grid):
             check_range(name, g, 4 if name == "grid[0]" else 1, 2000)
         keep("grid", grid)
-        keep("axial_grading", check_range("axial_grading", self.axial_grading, 1.0, 50.0))
+        keep("axial_grading", check_range("axial_grading", self.axial_grading, *AXIAL_GRADING_RANGE))
         check_range("step_deg", self.step_deg, 1e-3, 5.0, unit="deg")
         keep("max_cycles", int(check_range("max_cycles", self.max_cycles, 1, 50)))
         keep("tolerance", check_range("tolerance", self.tolerance, 0.0, 1.0, low_inclusive=False))

@@ -174,8 +174,8 @@ def edge_extremes(hr, nz, nt, dz, zc, sigma, k_gt, e_star, winkler, p_edge, out)
     three cells next to the edge (linearly from two when there are only two; exact for a tilted rigid journal and
     for a parabolic edge relief reaching over the three cells) and p_b Greenwood-Tripp's (when ``sigma``, ``k_gt``
     and ``e_star`` are > 0). Why: a tilted journal's thinnest film is at an edge; the cell centre half a cell
-    inside reads it tilt dz / 2 too thick (24 uniform axial cells of a 35 mm bearing at 1.2 mrad: 0.9 um). Fewer than two
-    axial cells: nothing."""
+    inside reads it tilt dz / 2 too thick (24 uniform axial cells of a 35 mm bearing at 1.2 mrad: 0.9 um). Fewer
+    than two axial cells: nothing."""
     if nz < 2:
         return
     half = 0.0

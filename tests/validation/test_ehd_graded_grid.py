@@ -15,6 +15,7 @@ from crankehd.errors import InputError
 from crankehd.ehd import Bearing, FilmSolver, Groove, Lubricant, ModalCompliance, steady_state, thin_ring_compliance
 from crankehd.ehd import closed_form as cf
 from crankehd.ehd.bearing import graded_axial_widths
+from crankehd.ehd.contact import composite_modulus, greenwood_tripp_K
 from crankehd.fem.bore_compliance import BoreOperator, axial_values, circumferential_values, on_grid
 from tangent_check import assert_tangent_matches, central_differences
 
@@ -213,6 +214,35 @@ def test_modal_compliance_on_a_graded_grid_equals_its_dense_operator(oil):
     assert np.allclose(modal.force, dense.force, rtol=1e-6, atol=1e-6 * np.abs(dense.force).max())
     assert modal.min_film_thickness == pytest.approx(dense.min_film_thickness, rel=1e-6)
 
+
+def test_weighted_identity_basis_equals_winkler_compliance_in_contact(oil):
+    """On graded cells, V = W^(-1/2) with all values c is C = V S V^T W = c I: the Winkler housing compliance
+    of the per-cell scalar Newton (an independent code path). With asperity contact its modal loads V^T W (p + p_b)
+    carry the cells' area weights in the contact term too: forces, film and every tangent agree."""
+    grid = (36, 10)
+    kw = dict(diameter=D, width=0.030, radial_clearance=C, grid=grid, axial_grading=4.0,
+              grooves=(Groove(270.0, 90.0, 0.004),), supply_pressure=0.5e6, roughness=0.566e-6,
+              asperity_k=float(greenwood_tripp_K(0.04, 1e-3)[0]),
+              composite_modulus=float(composite_modulus(210e9, 0.3, 70e9, 0.33)))
+    c = 4.4e-14
+    weights = Bearing(**kw).cell_weights()
+    modal = ModalCompliance(np.diag(weights ** -0.5), np.full(weights.size, c), weights=weights)
+    state = dict(x=8e-6, y=-50e-6, vx=0.01, vy=-0.004, omega_journal=OMEGA, tilt=(1e-4, -2e-4),
+                 tilt_rate=(0.02, 0.01))     # 7.5 um beyond the clearance: the asperities carry load
+    out = []
+    for b in (Bearing(**kw, housing_compliance=c), Bearing(**kw, compliance=modal)):
+        s = FilmSolver(b, oil)
+        s.evaluate(**state)
+        s.commit()
+        out.append(s.evaluate(**state, dt=1e-4, fields=True, friction_tangent=True))
+    w, m = out
+    assert w.asperity_load > 100.0
+    np.testing.assert_allclose(np.r_[m.force, m.moment], np.r_[w.force, w.moment], rtol=1e-9,
+                               atol=1e-9 * np.abs(w.force).max())
+    np.testing.assert_allclose(m.fields["h"], w.fields["h"], rtol=0, atol=1e-9 * C)
+    for name in ("stiffness", "damping", "friction_stiffness", "friction_damping", "spin_derivative"):
+        an, ref = getattr(m, name), getattr(w, name)
+        np.testing.assert_allclose(an, ref, rtol=0, atol=1e-6 * np.abs(ref).max(), err_msg=name)
 
 
 @pytest.mark.parametrize("with_block", [False, True])

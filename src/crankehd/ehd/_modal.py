@@ -197,7 +197,7 @@ class ModalCoupling:
                           np.zeros_like(self.J), ctx["ud"])
         Xq, comb = np.empty((nf + k, 8)), np.empty((n, nf + k))
         modal.modal_partials(np.ascontiguousarray(W), Jhr, self.indptr, self.indices, fixed, F, th, self.dhr_dq,
-                             self.nvec, V, ghr, nf, self.area, ctx["inv_dt"], ctx["r0"], Xq, comb)
+                             self.nvec, self._modal_loads, ghr, nf, self.area, ctx["inv_dt"], ctx["r0"], Xq, comb)
         with one_blas_thread():
             Xa = self.modal.expand_transposed(comb).T
         spin = self._friction_tangent(ctx, p, th, W, Jhr, parts)[2] if friction else None

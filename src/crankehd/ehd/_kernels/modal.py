@@ -34,15 +34,17 @@ def modal_adjoint_rhs(prim_p, phia, phib, fixed, cavitation, p0, F, nvec, V, nf,
 
 
 @njit(cache=True)
-def modal_partials(W, Jhr, indptr, indices, fixed, F, theta, dhr_dq, nvec, V, ghr, nf, area, inv_dt, r0, Xq, comb):
+def modal_partials(W, Jhr, indptr, indices, fixed, F, theta, dhr_dq, nvec, loads, ghr, nf, area, inv_dt, r0, Xq,
+                   comb):
     """The outputs' (columns of the adjoint W (n, m), m = nf + k: forces, [friction torque,] modal loads) partial
     derivatives at frozen amplitudes: Xq (m, 8) d/d(q, qd), and comb (n, m) d/dh per cell (the gap and, through
     1/dt, its rate), so that ``Xa = comb^T V`` (m, k) is d/da (a product left to the caller's BLAS).
 
     Per cell c: ``d/dh_c = direct_c - (Jhr^T Wz)_c / r0`` (Wz: W with the feed rows zeroed; direct: the outputs'
     own gap derivative, dp_b/dh_r times the direction, or ghr for the friction torque) and ``d/dhdot_c = -rate_c
-    W_c / r0`` (rate = area rho theta dh_T/dh); an amplitude moves the gap by V and its rate by V / dt."""
-    n, k = V.shape
+    W_c / r0`` (rate = area rho theta dh_T/dh); an amplitude moves the gap by V and its rate by V / dt. ``loads``
+    (n, k) are the modal loads' directions d(V^T W (p + p_b))/d(p + p_b), ``W V`` (area-weighted on graded cells)."""
+    n, k = loads.shape
     m = W.shape[1]
     for ii in range(m):
         i = _U(ii)
@@ -70,7 +72,7 @@ def modal_partials(W, Jhr, indptr, indices, fixed, F, theta, dhr_dq, nvec, V, gh
             elif ii < nf:
                 direct = ghr[c]
             else:
-                direct = dpb * V[c, _U(ii - nf)]
+                direct = dpb * loads[c, _U(ii - nf)]
             g = direct - gap[i] / r0
             sq = -rate * W[c, i] / r0
             for b in range(4):

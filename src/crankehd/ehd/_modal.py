@@ -60,7 +60,6 @@ class ModalCoupling:
         self._modal_dadx = None      # the last tangent's da/d(q, qd), and of da/d u_old: H S, W_L, rate / (r0 dt)
         self._modal_dadh = None
         self._modal_r = np.empty(k)
-        self._modal_work = {}        # nf -> (adjoint right-hand sides, comb) (n, nf + k): 3.5 MB each on 90 x 24
 
     def solve_modal(self, ctx, p, th):
         """Solve the film with the modal deformation (quasi-Newton on the amplitudes around :meth:`solve_robust`).
@@ -176,9 +175,7 @@ class ModalCoupling:
         k = V.shape[1]
         fixed = ctx["fixed"]
         nf = 5 if friction else 4
-        if nf not in self._modal_work:   # kept: a fresh array of this size is a fresh mapping, page faults each call
-            self._modal_work[nf] = (np.empty((n, nf + k)), np.empty((n, nf + k)))
-        G, comb = self._modal_work[nf]
+        G = np.empty((n, nf + k))
         modal.modal_adjoint_rhs(self.prim, self.phia, self.phib, fixed, ctx["cavitation"], ctx["p0"], F, self.nvec,
                                 self._modal_loads, nf, G)
         ghr = np.zeros(0)
@@ -198,7 +195,7 @@ class ModalCoupling:
         reynolds.assemble(p, th, F, nodes.D_HR, False, self.nb, self.pos, self.nz, self.ds, self.dz, ctx["um"],
                           ctx["inv_dt"], ctx["rt_old"], self.b.ambient_pressure, self.sealed, np.zeros(n), Jhr,
                           np.zeros_like(self.J), ctx["ud"])
-        Xq = np.empty((nf + k, 8))
+        Xq, comb = np.empty((nf + k, 8)), np.empty((n, nf + k))
         modal.modal_partials(np.ascontiguousarray(W), Jhr, self.indptr, self.indices, fixed, F, th, self.dhr_dq,
                              self.nvec, self._modal_loads, ghr, nf, self.area, ctx["inv_dt"], ctx["r0"], Xq, comb)
         with one_blas_thread():

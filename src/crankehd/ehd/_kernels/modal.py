@@ -46,10 +46,11 @@ def modal_partials(W, Jhr, indptr, indices, fixed, F, theta, dhr_dq, nvec, loads
     (n, k) are the modal loads' directions d(V^T W (p + p_b))/d(p + p_b), ``W V`` (area-weighted on graded cells)."""
     n, k = loads.shape
     m = W.shape[1]
-    # the loops over the outputs are innermost and branch-free, so that they vectorise; Xq is summed transposed
-    # (8, m) for the same reason, in the same order of the cells
-    XqT = np.zeros((8, m))
-    gap, g, sq = np.empty(m), np.empty(m), np.empty(m)
+    for ii in range(m):
+        i = _U(ii)
+        for b in range(8):
+            Xq[i, b] = 0.0
+    gap = np.empty(m)
     for cc in range(n):
         c = _U(cc)
         for ii in range(m):
@@ -64,27 +65,18 @@ def modal_partials(W, Jhr, indptr, indices, fixed, F, theta, dhr_dq, nvec, loads
                     gap[i] += jv * W[r, i]
         rate = 0.0 if fixed[c] else area[c] * F[F_RHO, c] * theta[c] * F[F_PHI, c]
         dpb = F[D_HR + 4, c]
-        for ii in range(4):
-            i = _U(ii)
-            g[i] = dpb * nvec[c, i] - gap[i] / r0
-        for ii in range(4, nf):
-            i = _U(ii)
-            g[i] = ghr[c] - gap[i] / r0
-        for jj in range(k):
-            j = _U(jj)
-            i = _U(nf + jj)
-            g[i] = dpb * loads[c, j] - gap[i] / r0
         for ii in range(m):
             i = _U(ii)
-            sq[i] = -rate * W[c, i] / r0
-            comb[c, i] = g[i] + inv_dt * sq[i]
-        for b in range(4):
-            d = dhr_dq[c, b]
-            for ii in range(m):
-                i = _U(ii)
-                XqT[b, i] += g[i] * d
-                XqT[4 + b, i] += sq[i] * d
-    for ii in range(m):
-        i = _U(ii)
-        for b in range(8):
-            Xq[i, b] = XqT[b, i]
+            if ii < 4:
+                direct = dpb * nvec[c, i]
+            elif ii < nf:
+                direct = ghr[c]
+            else:
+                direct = dpb * loads[c, _U(ii - nf)]
+            g = direct - gap[i] / r0
+            sq = -rate * W[c, i] / r0
+            for b in range(4):
+                d = dhr_dq[c, b]
+                Xq[i, b] += g * d
+                Xq[i, 4 + b] += sq * d
+            comb[c, i] = g + inv_dt * sq

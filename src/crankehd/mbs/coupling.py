@@ -47,7 +47,9 @@ class EHDBearings(FilmBearingLaw):
         Recompute the film tangent (the connector's stiffness/damping, used only by the Jacobian) every this
         many accepted steps, and always when the previous step needed more than ``slow_newton`` residuals.
         Forces are exact at every residual whatever the tangent's age; a tangent costs about a quarter of a film
-        solve, and older tangents cost a few more residuals; 4 balances the two (benchmarks/RESULTS.md).
+        solve on a rigid bore (with a 198-mode bore compliance about one whole evaluate), and older tangents cost
+        a few more residuals; 4 balances the two on the rigid bore (benchmarks/RESULTS.md; with the modal bore
+        most tangents come from ``tangent_move``, so 8 changed little).
     tangent_move : float
         Also recompute a bearing's tangent when its journal moved by more than this many radial clearances
         (or its velocity by as much per step) since the tangent was taken, > 0.

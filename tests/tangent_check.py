@@ -1,4 +1,5 @@
-"""Central differences of converged film solves, the reference the film's tangents are checked against."""
+"""Central differences of converged film solves, the reference the film's tangents are checked against; and the
+comparison of two film results that must agree (forces, film, tangents)."""
 
 import numpy as np
 
@@ -38,3 +39,18 @@ def assert_tangent_matches(result, fd, rel):
         for cols in (slice(0, 2), slice(2, 4), slice(4, 6), slice(6, 8), slice(8, 9)):
             scale = np.abs(fd[rows, cols]).max()
             assert np.abs(an[rows, cols] - fd[rows, cols]).max() <= rel * scale, (rows, cols)
+
+
+TANGENTS = ("stiffness", "damping", "friction_stiffness", "friction_damping", "spin_derivative")
+
+
+def assert_same_film(result, reference, clearance):
+    """Forces and moments within 1e-9 (relative, and of the largest force), the gap field within 1e-9 of the
+    radial clearance (m) and every tangent block within 1e-6 of its largest entry: ``result`` against
+    ``reference`` (both evaluated with ``fields=True, friction_tangent=True``)."""
+    np.testing.assert_allclose(np.r_[result.force, result.moment], np.r_[reference.force, reference.moment],
+                               rtol=1e-9, atol=1e-9 * np.abs(reference.force).max())
+    np.testing.assert_allclose(result.fields["h"], reference.fields["h"], rtol=0, atol=1e-9 * clearance)
+    for name in TANGENTS:
+        an, ref = getattr(result, name), getattr(reference, name)
+        np.testing.assert_allclose(an, ref, rtol=0, atol=1e-6 * np.abs(ref).max(), err_msg=name)

@@ -16,7 +16,7 @@ from crankehd.errors import InputError
 from crankehd.ehd import (Bearing, FilmSolver, Groove, Lubricant, ModalCompliance, SolverOptions,
                           thin_ring_compliance)
 from crankehd.ehd.contact import composite_modulus, greenwood_tripp_K
-from tangent_check import assert_tangent_matches, central_differences
+from tangent_check import assert_same_film, assert_tangent_matches, central_differences
 
 D, C, L = 0.080, 42.5e-6, 0.030
 OMEGA = 1600 * 2 * math.pi / 60
@@ -151,13 +151,8 @@ def test_identity_basis_equals_winkler_housing_compliance(oil):
     m, _ = _transient(Bearing(**rough, compliance=ModalCompliance(np.eye(n), np.full(n, c))), oil, state,
                       friction_tangent=True)
     assert w.asperity_load > 100.0
-    np.testing.assert_allclose(np.r_[m.force, m.moment], np.r_[w.force, w.moment], rtol=1e-9,
-                               atol=1e-9 * np.abs(w.force).max())
     assert m.friction_torque == pytest.approx(w.friction_torque, rel=1e-9)
-    np.testing.assert_allclose(m.fields["h"], w.fields["h"], rtol=0, atol=1e-9 * C)
-    for name in ("stiffness", "damping", "friction_stiffness", "friction_damping", "spin_derivative"):
-        an, ref = getattr(m, name), getattr(w, name)
-        np.testing.assert_allclose(an, ref, rtol=0, atol=1e-6 * np.abs(ref).max(), err_msg=name)
+    assert_same_film(m, w, C)
 
 
 def test_modal_tangent_matches_finite_differences(oil):

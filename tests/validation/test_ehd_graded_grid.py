@@ -17,7 +17,7 @@ from crankehd.ehd import closed_form as cf
 from crankehd.ehd.bearing import graded_axial_widths
 from crankehd.ehd.contact import composite_modulus, greenwood_tripp_K
 from crankehd.fem.bore_compliance import BoreOperator, axial_values, circumferential_values, on_grid
-from tangent_check import assert_tangent_matches, central_differences
+from tangent_check import assert_same_film, assert_tangent_matches, central_differences
 
 ETA, RHO = 9.6e-3, 850.0
 D, C = 0.080, 42.5e-6
@@ -237,12 +237,7 @@ def test_weighted_identity_basis_equals_winkler_compliance_in_contact(oil):
         out.append(s.evaluate(**state, dt=1e-4, fields=True, friction_tangent=True))
     w, m = out
     assert w.asperity_load > 100.0
-    np.testing.assert_allclose(np.r_[m.force, m.moment], np.r_[w.force, w.moment], rtol=1e-9,
-                               atol=1e-9 * np.abs(w.force).max())
-    np.testing.assert_allclose(m.fields["h"], w.fields["h"], rtol=0, atol=1e-9 * C)
-    for name in ("stiffness", "damping", "friction_stiffness", "friction_damping", "spin_derivative"):
-        an, ref = getattr(m, name), getattr(w, name)
-        np.testing.assert_allclose(an, ref, rtol=0, atol=1e-6 * np.abs(ref).max(), err_msg=name)
+    assert_same_film(m, w, C)
 
 
 @pytest.mark.parametrize("with_block", [False, True])

@@ -33,8 +33,10 @@ ARRAYS = ("force", "moment", "fluid_force", "asperity_force", "stiffness", "damp
 def orbit_values():
     """The compared quantities of the orbit's 60 evaluations: name -> array (evaluation first)."""
     from benchmark_orbit import run_orbit
+    from crankehd.ehd import SolverOptions
 
-    out, _ = run_orbit(STEPS, evaluated=EVALUATED, tangent=True)
+    # the implicit Euler history the golden values were made with (BDF2's order: test_ehd_time_order.py)
+    out, _ = run_orbit(STEPS, evaluated=EVALUATED, tangent=True, options=SolverOptions(history_scheme="euler"))
     values = {name: np.array([getattr(r, name) for r in out], dtype=float) for name in SCALARS + ARRAYS}
     values["iterations"] = np.array([r.iterations for r in out], dtype=float)
     return values

@@ -34,14 +34,15 @@ def engine_film_solver():
     """A FilmSolver of the reference engine's MB1 and oil on a 36x9 grid (adapt the import here only)."""
     from crankehd.engine import engine_bearings
     from crankehd.config import load_engine
-    from crankehd.ehd import FilmSolver
+    from crankehd.ehd import FilmSolver, SolverOptions
 
     from conftest import ROOT
 
     # the uniform grid the golden values were made on (the graded grid: tests/validation/test_ehd_graded_grid.py)
     bearings, oil = engine_bearings(load_engine(ROOT / "models" / "reference_engine.toml"), grid=(36, 9),
                                     axial_grading=1.0)
-    return FilmSolver(bearings[0], oil)
+    # ... and the implicit Euler history they were made with (BDF2's order: tests/validation/test_ehd_time_order.py)
+    return FilmSolver(bearings[0], oil, options=SolverOptions(history_scheme="euler"))
 
 
 def orbit_state(k, c):

@@ -26,15 +26,17 @@ class FilmSnapshot:
 
     __slots__ = ("p", "theta", "F", "um", "ud", "uj", "us", "fixed", "friction_power", "inv_dt", "rt_old")
 
-    def __init__(self, film, ctx, p, theta, friction_power):
+    def __init__(self, film, ctx, p, theta, friction_power, storage=None):
+        """``storage``: (1/dt (1/s), previous rho theta) of the heat storage term; None = the film context's."""
         self.p, self.theta = p.copy(), theta.copy()
         self.F = film.F.copy()
         self.um, self.ud = float(ctx["um"]), float(ctx["ud"])
         self.uj, self.us = film.radius * ctx["omega_j"], film.radius * ctx["omega_s"]
         self.fixed = np.array(ctx["fixed"], dtype=np.bool_)
         self.friction_power = float(friction_power)
-        self.inv_dt = float(ctx["inv_dt"])
-        self.rt_old = None if ctx["rt_old"] is None else np.array(ctx["rt_old"], dtype=float)
+        inv_dt, rt_old = (ctx["inv_dt"], ctx["rt_old"]) if storage is None else storage
+        self.inv_dt = float(inv_dt)
+        self.rt_old = None if rt_old is None else np.array(rt_old, dtype=float)
 
 
 def _flows(film, snap):

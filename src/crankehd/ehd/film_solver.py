@@ -41,6 +41,9 @@ from .bearing import Bearing
 from .options import resolved_options
 from .energy import EnergyField, FilmSnapshot, check_film_energy, lumped_balance, side_outflow
 from .results import EvaluationResult
+
+#: the largest step ratio dt / dt_previous taken with BDF2 (a step halving's inverse: 2); larger ones use Euler
+BDF2_MAX_RATIO = 2.0
 from .thermal import FilmEnergy, resolved_thermal
 
 __all__ = ["FilmSolver", "EvaluationResult"]
@@ -162,6 +165,8 @@ class FilmSolver:
         self._rt_old = np.zeros(n)
         self._u_old = np.zeros(n)
         self._has_history = False
+        self._older = None     # (rho theta, deformation, dt) of the commit before the last: BDF2's second level
+        self._terms = None     # (dt, rho theta, deformation, 1/dt) history terms of the last dt evaluated
         self._last = None
         self._cached = None    # (state key, history objects, result) of the last evaluate
         self.n_cached = 0      # evaluations answered from it
@@ -208,11 +213,12 @@ class FilmSolver:
         wj, ws = state[8], state[9]
         film = self._film
         inv_dt = 1.0 / dt if (dt is not None and self._has_history) else 0.0
+        rt_hist, u_hist, inv_hist = self._history_terms(dt, inv_dt)
         # the same trial state again (a multibody solver re-evaluates states): the last answer, unless it lacks
         # what is asked now; the key holds the history and lubricant objects themselves (commit, restore and a
         # new lubricant replace them)
         key = (state, inv_dt)
-        refs = (self._rt_old, self._u_old, film.lub_params, film.u_dense, self._has_history, film.cell_lub)
+        refs = (rt_hist, u_hist, film.lub_params, film.u_dense, self._has_history, film.cell_lub)
         hit = self._cached
         tangent = bool(tangent or friction_tangent)
         if (hit is not None and hit[0] == key and all(a is b for a, b in zip(hit[1], refs))
@@ -230,7 +236,7 @@ class FilmSolver:
                 res.fields = None
             self.n_cached += 1
             return res
-        ctx = film.context(q, qd, wj, ws, inv_dt, self._rt_old, self._u_old, cavitation=self.cavitation,
+        ctx = film.context(q, qd, wj, ws, inv_hist, rt_hist, u_hist, cavitation=self.cavitation,
                            supply_line=self.plain)
         ctx["need_jac"] = bool(tangent)    # without the tangent the converged state needs no Jacobian
         p_start, th_start = self._p, self._th
@@ -241,9 +247,10 @@ class FilmSolver:
             raise ConvergenceError("film outputs are not finite", state=film._state(ctx, p, th))
         self._p, self._th = p, th
         # what a commit takes over: the mass history rho theta, the lining deformation, the result (heat balance)
-        self._last = (film.F[nodes.F_RHO] * th, film.F[nodes.F_H] - ctx["hr_rigid"], res)
+        self._last = (film.F[nodes.F_RHO] * th, film.F[nodes.F_H] - ctx["hr_rigid"], res, dt)
         if not self.thermal.constant:
-            self._snapshot = FilmSnapshot(film, ctx, p, th, res.friction_power)
+            # the energy equation's heat storage stays implicit Euler over the step: its own old state
+            self._snapshot = FilmSnapshot(film, ctx, p, th, res.friction_power, storage=(inv_dt, self._rt_old))
         kept = _copy_result(res)
         if tangent:
             kept.stiffness, kept.damping = res.stiffness.copy(), res.damping.copy()
@@ -258,10 +265,12 @@ class FilmSolver:
         """Accept the last evaluated state as the new history (fill fraction, lining deformation, temperature)."""
         if self._last is None:
             raise InputError("FilmSolver.commit() called before any evaluate()")
-        rt, u, res = self._last
+        rt, u, res, dt = self._last
+        self._older = (self._rt_old, self._u_old, dt) if (self._has_history and dt is not None) else None
         self._rt_old = rt.copy()
         self._u_old = u.copy()
         self._has_history = True
+        self._terms = None
         self._committed = res
         self._balance = None
         if self.thermal.constant:
@@ -335,8 +344,27 @@ class FilmSolver:
         self.film_temperature = float(np.max(self._temperature))
         self._film.set_cell_properties(self.base_lubricant.cell_properties(self._temperature))
 
-    _HISTORY = ("_p", "_th", "_rt_old", "_u_old", "_has_history", "film_temperature", "_last", "_snapshot",
-                "_balance", "_committed", "_temperature")
+    def _history_terms(self, dt, inv_dt):
+        """The history arrays and the 1/dt factor (1/s) of the accumulation terms for a step dt (s) after the
+        last commit: implicit Euler ``(y - y_1) / dt``, or the variable-step BDF2
+        ``(alpha / dt) (y - y*)`` with ``w = dt / dt_1``, ``alpha = (1 + 2 w) / (1 + w)`` and
+        ``y* = ((1 + w) y_1 - w^2 / (1 + w) y_2) / alpha`` (Hairer, Norsett & Wanner, Solving Ordinary Differential
+        Equations I, 2nd ed., Springer 1993, sec. III.5). BDF2 needs two commits; above ``BDF2_MAX_RATIO`` the
+        step falls back to Euler (variable-step BDF2 is zero-stable for w < 1 + sqrt 2, ibid.)."""
+        older = self._older
+        if (inv_dt == 0.0 or older is None or self.options.history_scheme == "euler"
+                or dt / older[2] > BDF2_MAX_RATIO):
+            return self._rt_old, self._u_old, inv_dt
+        if self._terms is None or self._terms[0] != dt:
+            w = dt / older[2]
+            alpha = (1.0 + 2.0 * w) / (1.0 + w)
+            c1, c2 = (1.0 + w) / alpha, w * w / ((1.0 + w) * alpha)
+            # the same arrays for every trial of this dt: the evaluate cache compares them by identity
+            self._terms = (dt, c1 * self._rt_old - c2 * older[0], c1 * self._u_old - c2 * older[1], alpha * inv_dt)
+        return self._terms[1:]
+
+    _HISTORY = ("_p", "_th", "_rt_old", "_u_old", "_has_history", "_older", "film_temperature", "_last",
+                "_snapshot", "_balance", "_committed", "_temperature")
 
     def history(self) -> dict:
         """A copy of everything that defines the solver's future answers (committed history, warm start, film
@@ -355,6 +383,7 @@ class FilmSolver:
         self._film.u_dense = history["u_dense"].copy()
         self._film.forget_warm_start()
         self._cached = None
+        self._terms = None
         if self._energy is not None:
             self._energy.forget()
         if self._energy is not None and self._temperature is not None:

@@ -13,11 +13,13 @@ from dataclasses import dataclass, fields
 
 from ..errors import InputError
 
-__all__ = ["SolverOptions", "LINEAR_SOLVERS"]
+__all__ = ["SolverOptions", "LINEAR_SOLVERS", "HISTORY_SCHEMES"]
 
 #: sparse LU of the reduced matrix: "numba" (fixed-pattern static-pivot LU, SuperLU on a bad pivot) or "superlu"
 #: (SciPy's SuperLU with ordering and symbolic analysis at every factorisation)
 LINEAR_SOLVERS = ("numba", "superlu")
+#: time discretisation of the film's history terms (docs/theory.md, time discretisation)
+HISTORY_SCHEMES = ("bdf2", "euler")
 
 
 @dataclass(frozen=True)
@@ -88,10 +90,13 @@ class SolverOptions:
     compliance_max_outer: int = 40
     #: sparse LU of the reduced matrix, one of LINEAR_SOLVERS
     linear_solver: str = "numba"
+    #: time discretisation of the film's history terms (fill-fraction content and lining deformation rate), one
+    #: of HISTORY_SCHEMES: "bdf2" (second order, variable step) or "euler" (implicit Euler, first order)
+    history_scheme: str = "bdf2"
 
     def __post_init__(self):
         for f in fields(self):
-            if f.name == "linear_solver":
+            if f.name in ("linear_solver", "history_scheme"):
                 continue
             low, high, low_open, high_open = _RANGES[f.name]
             value = getattr(self, f.name)
@@ -110,6 +115,9 @@ class SolverOptions:
             object.__setattr__(self, f.name, value)
         if self.linear_solver not in LINEAR_SOLVERS:
             raise InputError(f"SolverOptions.linear_solver = {self.linear_solver!r} must be one of {LINEAR_SOLVERS}")
+        if self.history_scheme not in HISTORY_SCHEMES:
+            raise InputError(f"SolverOptions.history_scheme = {self.history_scheme!r} must be one of "
+                             f"{HISTORY_SCHEMES}")
 
 
 # (low, high, low open, high open) of each numeric field, as in the field comments

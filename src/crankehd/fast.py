@@ -9,8 +9,9 @@ so at every instant the film force on the journal balances the load::
 
     F_film(x, v) + F_load(t) = 0
 
-Time is discretised by implicit (backward) Euler in crank angle: at step n+1, ``x = x_n + dt v`` and the film's
-fill-fraction history is that of step n (``FilmSolver.evaluate(..., dt)``, then ``commit``). The 2 unknowns ``v``
+The journal's move is discretised by implicit (backward) Euler in crank angle: at step n+1, ``x = x_n + dt v``;
+the film's history terms are those of its solver's ``history_scheme`` against the committed steps
+(``FilmSolver.evaluate(..., dt)``, then ``commit``). The 2 unknowns ``v``
 are found by Newton's method with the solver's tangent ``J = dt d(force)/d(x) + d(force)/d(v)`` (the 2x2
 translational blocks of ``stiffness`` and ``damping``), damped so that the eccentricity stays below 0.995; it
 stops when ``|F_film + F_load|`` is below ``force_tol`` times the larger of the load and 1 % of the cycle's peak
@@ -222,7 +223,7 @@ def fast_cycle(engine, speed_rpm, curve, *, viscosity=None, radial_clearance=Non
             "start_crank_angle_deg": float(angles_deg[start] % 720.0),
             "warmup_step_deg": warmup_step_deg, "viscosity_Pa_s": oil.viscosity,
             "radial_clearance_m": bearings[0].radial_clearance, "thermal": bool(thermal),
-            "method": "quasi-static journal mobility (Booker 1965) with the full EHD film, implicit Euler",
+            "method": "quasi-static journal mobility (Booker 1965) with the full EHD film, implicit Euler journal step",
             "model_limits": validity_limits(engine)}
     history, previous, result, converged = [], None, None, False
     bar = _progress(progress, n_steps)

@@ -116,7 +116,8 @@ class FilmSolver:
     """Dynamic film solver for one bearing: warm-started evaluations and committed history.
 
     ``evaluate`` solves the film for a trial state using the fill-fraction history (rho theta) and lining
-    deformation of the last ``commit`` (implicit Euler with ``dt`` = time since that commit) and warm-starts from
+    deformation of the last commits (BDF2 or implicit Euler, ``SolverOptions.history_scheme``, with ``dt`` = time
+    since the last commit) and warm-starts from
     the last evaluated solution; it never changes the committed history. ``commit`` accepts the last evaluated
     state. Before the first commit (or with ``dt=None``) the film is quasi-steady (no history term).
 

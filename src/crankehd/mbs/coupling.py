@@ -345,7 +345,7 @@ class EHDBearings(FilmBearingLaw):
 
     def _moved(self, i, u, v, dt):
         """True when journal ``i`` left the neighbourhood of its last tangent (see :meth:`update`), or the time
-        since the last commit changed (the film's implicit-Euler history terms scale with 1/dt; a quasi-steady
+        since the last commit changed (the film's history terms scale with 1/dt; a quasi-steady
         tangent, dt = None, used on the first step with history made Newton converge only linearly)."""
         state = self.tangent_state[i]
         if state is None or (state[2] is None) != (dt is None):

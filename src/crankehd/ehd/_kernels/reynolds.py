@@ -12,7 +12,8 @@ Discretisation (shell-fixed, cell-centred finite volumes, periodic in angle, axi
   cells, ``rho theta`` taken upwind) -- central (2nd order) in the full film, upwind transport of the fill
   fraction in the cavitated zone -- and accumulation ``A [rho theta dh_T/dt + h_T ((rho theta) - (rho theta)_old)/dt]``
   where ``dh_T/dt`` comes from the journal's velocity (exact squeeze) plus the lining's deformation rate, and
-  ``(rho theta)_old`` is the committed history (implicit Euler; 1/dt = 0 in steady state);
+  ``(rho theta)_old`` the history (the caller's time discretisation, implicit Euler or BDF2, as
+  ``inv_dt`` and ``rt_old``; 1/dt = 0 in steady state);
 * the axial cell widths ``dz`` (nz,) may differ (a graded grid): the north face's Poiseuille flux divides by the
   distance between the two centres, the edge's by half the edge cell;
 * axial edges at ambient pressure (half-cell Dirichlet), feed cells (grooves, holes, the plain bearing's supply

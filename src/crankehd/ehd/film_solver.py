@@ -351,7 +351,9 @@ class FilmSolver:
         ``(alpha / dt) (y - y*)`` with ``w = dt / dt_1``, ``alpha = (1 + 2 w) / (1 + w)`` and
         ``y* = ((1 + w) y_1 - w^2 / (1 + w) y_2) / alpha`` (Hairer, Norsett & Wanner, Solving Ordinary Differential
         Equations I, 2nd ed., Springer 1993, sec. III.5). BDF2 needs two commits; above ``BDF2_MAX_RATIO`` the
-        step falls back to Euler (variable-step BDF2 is zero-stable for w < 1 + sqrt 2, ibid.)."""
+        step falls back to Euler (variable-step BDF2 is zero-stable for w < 1 + sqrt 2, ibid.). The history mass
+        ``(rho theta)*`` is limited to >= 0: the balance of a cavitated cell then keeps theta >= 0 (positivity),
+        as implicit Euler's does by itself."""
         older = self._older
         if (inv_dt == 0.0 or older is None or self.options.history_scheme == "euler"
                 or dt / older[2] > BDF2_MAX_RATIO):
@@ -360,8 +362,11 @@ class FilmSolver:
             w = dt / older[2]
             alpha = (1.0 + 2.0 * w) / (1.0 + w)
             c1, c2 = (1.0 + w) / alpha, w * w / ((1.0 + w) * alpha)
+            # a history mass below 0 (a cell emptying fast, extrapolated) would ask for theta < 0, which the
+            # projected Newton cannot reach: held at 0, so that theta stays >= 0 as with implicit Euler
+            rt = np.maximum(c1 * self._rt_old - c2 * older[0], 0.0)
             # the same arrays for every trial of this dt: the evaluate cache compares them by identity
-            self._terms = (dt, c1 * self._rt_old - c2 * older[0], c1 * self._u_old - c2 * older[1], alpha * inv_dt)
+            self._terms = (dt, rt, c1 * self._u_old - c2 * older[1], alpha * inv_dt)
         return self._terms[1:]
 
     _HISTORY = ("_p", "_th", "_rt_old", "_u_old", "_has_history", "_older", "film_temperature", "_last",

@@ -89,8 +89,9 @@ def test_modal_check(monkeypatch, capsys, tmp_path):
 def test_fast_cycle(monkeypatch, capsys, tmp_path):
     out = run_example("fast_cycle", _args("fast_cycle", tmp_path), monkeypatch, capsys)
     # baseline 822.1 W (1600 rpm fired, screening grid; printed to 0.1 W); 811.9 W on uniform axial cells, before
-    # the engine's films were graded toward the edges (ENGINE_AXIAL_GRADING 8; 818.6 W with 4)
-    assert total_friction_power(out) == pytest.approx(822.1, abs=0.2)
+    # the engine's films were graded toward the edges (ENGINE_AXIAL_GRADING 8; 818.6 W with 4); 818.7 W since the
+    # films' history terms are BDF2 (822.1 W with implicit Euler)
+    assert total_friction_power(out) == pytest.approx(818.7, abs=0.2)
 
 
 @pytest.mark.slow
@@ -102,6 +103,8 @@ def test_cycle(monkeypatch, capsys, tmp_path):
     # temperature (FilmEnergy.cycle_start; 781.8 W with the bore per cell on the 95 C housing); 789.7 W since the
     # minimum film includes the edges' (793.4 before: the step rule, driven by the minimum film, halves more steps);
     # 839.5 W since the engine's films are graded toward the edges (ENGINE_AXIAL_GRADING 8; 824.3 W with 4): on 9
-    # axial cells the middle one is then 1.8x as wide as a uniform one (--axial-grading 1 for uniform cells)
-    assert total_friction_power(out) == pytest.approx(839.5, abs=0.2)
+    # axial cells the middle one is then 1.8x as wide as a uniform one (--axial-grading 1 for uniform cells);
+    # 830.9 W since the films' history terms are BDF2 (839.5 W with implicit Euler: its first-order lag of the
+    # deformation rate at 1 deg steps)
+    assert total_friction_power(out) == pytest.approx(830.9, abs=0.2)
     assert (tmp_path / "film.parquet").exists() and (tmp_path / "summary.json").exists()

@@ -16,7 +16,7 @@ import pytest
 from scipy.integrate import cumulative_trapezoid
 
 from crankehd.errors import InputError
-from crankehd.ehd import Bearing, FilmSolver, Groove, Lubricant, steady_state
+from crankehd.ehd import Bearing, FilmSolver, Groove, Lubricant, SolverOptions, steady_state
 from crankehd.ehd import closed_form as cf
 from crankehd.ehd.roughness import pressure_flow_factor, shear_flow_factor, shear_stress_factors
 from crankehd.ehd._newton import FilmNewton
@@ -184,18 +184,20 @@ def test_centred_bearing_friction_with_phi_fs(oil, s_journal, s_shell):
 
 
 
-def test_mass_conservation_with_shear_flow(oil):
+@pytest.mark.parametrize("scheme, order", [("euler", 1), ("bdf2", 2)])
+def test_mass_conservation_with_shear_flow(oil, scheme, order):
     """The shear-flow flux is conservative. Steady (rough journal 3 um in a 0.5 um shell, both turning, e = 0.8 c,
     H down to 2.8): groove inflow = side leakage to round-off. Transient (circular orbit): over one cycle, oil fed
-    minus oil leaked equals the change of oil held in the film up to the implicit-Euler error of the accumulation
-    term, which is first order in dt (halving dt halves it; a leaking flux would leave a dt-independent error)."""
+    minus oil leaked equals the change of oil held in the film up to the time discretisation error of the
+    accumulation term, of the history scheme's order in dt (halving dt divides it by 2 with implicit Euler, by 4
+    with BDF2; a leaking flux would leave a dt-independent error)."""
     w = 2000 * 2 * math.pi / 60
     b = _bearing(3e-6, 0.5e-6, grid=(60, 12), grooves=(Groove(270.0, 90.0, 0.004),), supply_pressure=0.3e6)
     r = FilmSolver(b, oil).evaluate(0.0, -0.8 * C, 0.0, 0.0, w, omega_shell=-0.2 * w)
     assert abs(r.supply_flow / r.side_flow - 1) < 1e-12
 
     def cycle_imbalance(n):
-        s = FilmSolver(b, oil)
+        s = FilmSolver(b, oil, options=SolverOptions(history_scheme=scheme))
         whirl = 0.5 * w
         period = 2 * math.pi / whirl
         dt = period / n
@@ -219,8 +221,9 @@ def test_mass_conservation_with_shear_flow(oil):
         return abs(net - (s.oil_mass - m0)) / fed
 
     coarse, fine = cycle_imbalance(120), cycle_imbalance(240)
-    assert fine < 1e-3                      # measured 7.6e-4 (1.38e-3 at 120 steps, 4.0e-4 at 480)
-    assert 1.6 < coarse / fine < 2.4        # measured 1.81 (1.90 from 240 to 480 steps)
+    assert fine < 1e-3                      # measured 7.6e-4 Euler (1.38e-3 at 120 steps), 8.4e-6 BDF2
+    # measured 1.81 Euler (1.90 from 240 to 480 steps), 4.12 BDF2
+    assert 0.8 * 2 ** order < coarse / fine < 1.2 * 2 ** order
 
 
 def test_average_gap_is_continuous_where_its_gaussian_branch_ends():

@@ -16,7 +16,7 @@ import numpy as np
 from ..errors import InputError
 
 CHECKPOINT = "checkpoint.pkl"
-CHECKPOINT_VERSION = 3
+CHECKPOINT_VERSION = 4   # 4: the films keep two committed states (BDF2)
 
 
 def checkpoint_identity(engine, speed_rpm, curve, law_name, settings):

@@ -281,7 +281,8 @@ class Integrator:
         starts), or ``thin_film_ratio`` x the radial clearance. Full-film stretches need no finer step; near
         contact the halved step keeps the thinnest film and the asperity pressure converged where no halving
         (or halving only below 3 sigma, or 5 deg chunks) moved them by 1-7 % at some speed (step study in
-        benchmarks/RESULTS.md)."""
+        benchmarks/RESULTS.md, made with the films' Euler history; with BDF2, at 1600 rpm fired, no halving
+        stays within 0.3 %)."""
         if self.thin_film_ratio is not None:
             return self.thin_film_ratio * self._clearance()
         return 4.0 * self.model.engine.main_bearings.composite_roughness

@@ -41,12 +41,12 @@ from .bearing import Bearing
 from .options import resolved_options
 from .energy import EnergyField, FilmSnapshot, check_film_energy, lumped_balance, side_outflow
 from .results import EvaluationResult
-
-#: the largest step ratio dt / dt_previous taken with BDF2 (a step halving's inverse: 2); larger ones use Euler
-BDF2_MAX_RATIO = 2.0
 from .thermal import FilmEnergy, resolved_thermal
 
 __all__ = ["FilmSolver", "EvaluationResult"]
+
+#: the largest step ratio dt / dt_previous taken with BDF2 (a step halving's inverse: 2); larger ones use Euler
+BDF2_MAX_RATIO = 2.0
 
 
 def _copy_result(res):

@@ -14,22 +14,15 @@ import math
 import numpy as np
 import pytest
 
+from benchmark_orbit import C, D, L, OMEGA, orbit_state
 from crankehd.ehd import Bearing, FilmSolver, Groove, Lubricant, SolverOptions
 
-D, L, C = 0.080, 0.030, 42.5e-6
-OMEGA = 1600 * 2 * math.pi / 60
-PERIOD = 60 / 1600 * 2
-SWING = 0.6
+SWING = 0.6   # eccentricity 0.3 -> 0.9 c
 
 
 def orbit(k, n):
     """Journal centre (m), velocity (m/s) and step (s) at step k of n per cycle."""
-    s = k / n
-    e = (0.3 + SWING * math.sin(math.pi * s) ** 2) * C
-    de = SWING * 2 * math.sin(math.pi * s) * math.cos(math.pi * s) * math.pi / PERIOD * C
-    ang, da = 2 * math.pi * s, 2 * math.pi / PERIOD
-    return (e * math.sin(ang), -e * math.cos(ang), de * math.sin(ang) + e * da * math.cos(ang),
-            -de * math.cos(ang) + e * da * math.sin(ang), PERIOD / n)
+    return orbit_state(k, n, SWING)
 
 
 def forces(n, scheme, cavitation):
